@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(comanip VERSION 0.1.0 LANGUAGES CXX)
+
+option(COMANIP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(COMANIP_WERROR "Treat warnings as errors" OFF)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Every dependency comes from a Debian 12 package; a missing one stops the
+# configure step with the package to install (scripts/install-deps.sh).
+macro(comanip_require name package)
+  find_package(${name} CONFIG QUIET ${ARGN})
+  if(NOT ${name}_FOUND)
+    message(FATAL_ERROR "comanip needs ${name}: install the Debian package '${package}' "
+                        "(or run scripts/install-deps.sh)")
+  endif()
+endmacro()
+
+comanip_require(Eigen3 libeigen3-dev)
+comanip_require(SUNDIALS libsundials-dev)
+comanip_require(NLopt libnlopt-cxx-dev)
+comanip_require(Boost libboost-dev)
+comanip_require(CLI11 libcli11-dev)
+comanip_require(tomlplusplus libtomlplusplus-dev)
+comanip_require(fmt libfmt-dev)
+if(SUNDIALS_VERSION VERSION_LESS 6.4 OR NOT SUNDIALS_VERSION VERSION_LESS 7)
+  message(FATAL_ERROR "comanip needs SUNDIALS 6.4 (Debian 12 libsundials-dev), found ${SUNDIALS_VERSION}")
+endif()
+
+add_library(comanip_warnings INTERFACE)
+target_compile_options(comanip_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${COMANIP_WERROR}>:-Werror>)
+
+# Revision stamped into every CSV's metadata.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE COMANIP_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET RESULT_VARIABLE _git_rc)
+if(NOT _git_rc EQUAL 0)
+  set(COMANIP_GIT_REVISION unknown)
+endif()
+configure_file(src/comanip/version.hpp.in ${CMAKE_BINARY_DIR}/generated/comanip/version.hpp @ONLY)
+
+add_subdirectory(src)
+add_subdirectory(analysis)
+if(COMANIP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,28 @@
+#pragma once
+// What every subcommand shares: --scenario/--config/--set handling and errors.
+#include <CLI/CLI.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "comanip/io/config.hpp"
+
+namespace comanip::cli {
+
+/// Bad input: reported as one line, exit status 2, nothing written.
+struct UsageError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+/// --scenario NAME, --config FILE.toml and repeatable --set key=value.
+struct ConfigOptions {
+  std::string scenario;
+  std::string config_file;
+  std::vector<std::string> assignments;
+
+  void add_to(CLI::App& app, const std::string& default_scenario);
+  /// Scenario defaults, then the TOML file, then each --set in order; validated.
+  Config build() const;
+};
+
+}  // namespace comanip::cli

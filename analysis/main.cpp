@@ -1,0 +1,44 @@
+// The `comanip` program: one subcommand per capability. Exit status: 0 success,
+// 1 a run failed numerically, 2 bad input (one line on stderr, nothing written).
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <functional>
+#include <map>
+
+#include "comanip/version.hpp"
+#include "common.hpp"
+
+namespace comanip::cli {
+std::function<int()> add_simulate(CLI::App& app);
+}
+
+int main(int argc, char** argv) {
+  using namespace comanip::cli;
+  CLI::App app{"comanip: adaptive cooperative manipulation under uncertain kinematics"};
+  app.set_version_flag("--version", fmt::format("comanip {} ({})", comanip::version, comanip::git_revision));
+  app.require_subcommand(1);
+  std::map<std::string, std::function<int()>> actions;
+  actions["simulate"] = add_simulate(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    fmt::print(stderr, "comanip: error: {}\n", e.what());
+    return 2;
+  }
+  const std::string name = app.get_subcommands().front()->get_name();
+  try {
+    return actions.at(name)();
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "comanip {}: error: {}\n", name, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "comanip {}: failed: {}\n", name, e.what());
+    return 1;
+  }
+}

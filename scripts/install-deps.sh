@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs exactly the Debian 12 packages that comanip's build, tests, plots
+# and benchmarks need. Idempotent; runs as root or through sudo.
+set -euo pipefail
+
+packages=(
+  build-essential cmake git pkg-config
+  libeigen3-dev          # Eigen3
+  libsundials-dev        # SUNDIALS 6.4: CVODE, serial N_Vector, dense solver
+  libnlopt-cxx-dev       # NLopt (C++ API)
+  libboost-dev           # Boost.Odeint (header-only)
+  libgtest-dev           # GoogleTest
+  libcli11-dev           # CLI11
+  libtomlplusplus-dev    # toml++
+  libfmt-dev             # fmt
+  libbenchmark-dev       # Google Benchmark (bench/)
+  libopenmpi-dev openmpi-bin  # MPI build option
+  python3 python3-matplotlib python3-numpy  # plots
+)
+
+if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+$sudo apt-get update -q
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"

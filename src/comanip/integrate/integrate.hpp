@@ -1,0 +1,107 @@
+#pragma once
+// One call for every model and backend:
+//   integrate(model, x0, options, backend, observer) -> RunResult
+// The observer sees (t, x) at t = k * dt_out for k = 0, 1, ... up to the horizon
+// (and at the horizon itself), then once more at the time the run stopped if it
+// stopped early. Right-hand-side discontinuities (model.breakpoints()) end a
+// segment; the solver restarts there. A numerical failure is a Status.
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <vector>
+
+#include "comanip/integrate/cvode.hpp"
+#include "comanip/integrate/odeint.hpp"
+#include "comanip/integrate/options.hpp"
+#include "comanip/integrate/result.hpp"
+
+namespace comanip {
+
+/// Runs model from (0, x0) with a reusable stepper (CvodeStepper or OdeintStepper).
+template <class Model, class Stepper, class Observer>
+RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename Model::State& x0,
+                          const IntegratorOptions& opt, Observer&& observe) {
+  using State = typename Model::State;
+  RunResult<Model::dim> res;
+  const double t0 = 0.0, T = opt.horizon;
+  std::vector<double> stops;
+  for (double b : model.breakpoints())
+    if (b > t0 && b < T) stops.push_back(b);
+  std::sort(stops.begin(), stops.end());
+  stops.erase(std::unique(stops.begin(), stops.end()), stops.end());
+  stops.push_back(T);
+
+  State x = x0;
+  double t = t0;
+  res.x_end = x;
+  if (!x.allFinite()) {
+    res.status = Status::non_finite;
+    res.message = "initial state not finite";
+    return res;
+  }
+  observe(t, x);
+  const long n_out = static_cast<long>(std::floor(T / opt.dt_out * (1 + 1e-12)));
+  long k = 1;
+  auto out_time = [&](long i) { return i <= n_out ? i * opt.dt_out : T; };
+  bool final_emitted = n_out * opt.dt_out >= T * (1 - 1e-12);
+  for (double seg_end : stops) {
+    stepper.start(model, t, x, seg_end);
+    Stats seg;
+    for (;;) {
+      const bool want_output = k <= n_out || !final_emitted;
+      const double tk = want_output ? std::min(out_time(k), T) : T;
+      const double target = std::min(tk, seg_end);
+      auto a = stepper.advance(target, opt.max_steps - res.stats.steps - stepper.stats().steps, x, t);
+      seg = stepper.stats();
+      if (a.kind == Advance<Model>::reached) {
+        if (want_output && target == tk) {
+          observe(tk, x);
+          if (k > n_out) final_emitted = true;
+          ++k;
+        }
+        if (target >= seg_end) break;
+        continue;
+      }
+      res.stats += seg;
+      res.t_end = t;
+      res.x_end = x;
+      if (a.kind == Advance<Model>::event) {
+        res.status = Model::singular(a.fired) ? Status::singular_set : Status::domain_exit;
+        std::string names;
+        for (int i = 0; i < Model::n_events; ++i)
+          if (a.fired[i]) names += (names.empty() ? "" : ",") + std::string(Model::event_names[i]);
+        res.message = fmt::format("event {} at t = {:.9g} s", names, t);
+      } else {
+        res.status = a.status;
+        res.message = fmt::format("{} at t = {:.9g} s", a.message, t);
+      }
+      if (x.allFinite()) observe(t, x);
+      return res;
+    }
+    res.stats += seg;
+  }
+  res.t_end = t;
+  res.x_end = x;
+  return res;
+}
+
+/// Convenience: a fresh stepper of the chosen backend for one run.
+template <class Model, class Observer>
+RunResult<Model::dim> integrate(const Model& model, const typename Model::State& x0, const IntegratorOptions& opt,
+                                Backend backend, Observer&& observe) {
+  opt.validate();
+  if (backend == Backend::cvode) {
+    CvodeStepper<Model> s(opt);
+    return run(model, s, x0, opt, observe);
+  }
+  OdeintStepper<Model> s(opt);
+  return run(model, s, x0, opt, observe);
+}
+
+template <class Model>
+RunResult<Model::dim> integrate(const Model& model, const typename Model::State& x0, const IntegratorOptions& opt,
+                                Backend backend) {
+  return integrate(model, x0, opt, backend, [](double, const typename Model::State&) {});
+}
+
+}  // namespace comanip

@@ -1,0 +1,169 @@
+#pragma once
+// Boost.Odeint backend: odeint's Dormand-Prince 5(4) error stepper and its
+// dense output (4th-order interpolant), driven step by step here so that the
+// output grid, the events and the statistics are exact:
+//   - the error test is odeint's default_error_checker with a_x = 1, a_dxdt = 0,
+//     i.e. max_i |err_i| / (atol + rtol |x_i|) <= 1, and the step-size update is
+//     odeint's controlled_runge_kutta rule (safety 0.9, growth <= 5, cut >= 0.2);
+//     it lives here because odeint's controlled stepper copies uninitialised
+//     Eigen states on construction (GCC -Wmaybe-uninitialized under -Werror);
+//   - outputs and event roots are interpolated within the last accepted step;
+//   - an event is a sign change of g between two accepted steps, located by the
+//     Illinois method on the interpolant.
+#include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen_algebra.hpp>
+#include <cmath>
+#include <limits>
+
+#include "comanip/integrate/options.hpp"
+#include "comanip/integrate/stepper.hpp"
+
+namespace comanip {
+
+template <class Model>
+class OdeintStepper {
+ public:
+  using State = typename Model::State;
+  using Dopri = boost::numeric::odeint::runge_kutta_dopri5<State, double, State, double,
+                                                           boost::numeric::odeint::vector_space_algebra>;
+
+  explicit OdeintStepper(const IntegratorOptions& opt) : opt_(opt) {}
+
+  void start(const Model& m, double t0, const State& x, double t_stop) {
+    model_ = &m;
+    t_stop_ = t_stop;
+    t_old_ = t_new_ = t0;
+    x_old_ = x_new_ = x;
+    stats_ = Stats{};
+    call(x_new_, dx_new_, t0);
+    dx_old_ = dx_new_;
+    model_->events(t0, x_new_, g_new_);
+    if (dt_ <= 0) dt_ = std::min(1e-4, t_stop - t0);
+    dt_ = std::min(dt_, t_stop - t0);
+  }
+
+  Advance<Model> advance(double t_target, long steps_left, State& x, double& t) {
+    Advance<Model> a;
+    while (t_new_ < t_target) {
+      if (steps_left-- <= 0) return fail(a, Status::step_limit, fmt::format("max_steps = {} reached", opt_.max_steps), x, t);
+      if (!step()) return fail(a, Status::non_finite, "state or right-hand side not finite", x, t);
+      std::array<double, Model::n_events> g_old = g_new_;
+      model_->events(t_new_, x_new_, g_new_);
+      double t_root = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < Model::n_events; ++i) {
+        if (g_old[i] != 0 && (g_new_[i] == 0 || std::signbit(g_old[i]) != std::signbit(g_new_[i])))
+          t_root = std::min(t_root, locate(i, g_old[i], g_new_[i]));
+      }
+      if (std::isfinite(t_root)) {
+        t = t_root;
+        interpolate(t, x);
+        std::array<double, Model::n_events> g{};
+        model_->events(t, x, g);
+        const double tol = 1e-9;
+        for (int i = 0; i < Model::n_events; ++i)
+          a.fired[i] = g_old[i] != 0 && (std::abs(g[i]) <= tol || std::signbit(g_old[i]) != std::signbit(g[i]));
+        a.kind = Advance<Model>::event;
+        return a;
+      }
+    }
+    t = t_target;
+    interpolate(t, x);
+    return a;
+  }
+
+  Stats stats() const { return stats_; }
+
+ private:
+  void call(const State& x, State& dx, double t) {
+    model_->rhs(t, x, dx);
+    ++stats_.rhs_evals;
+  }
+
+  /// One accepted step from t_new_, never past t_stop_. False if no finite step exists.
+  bool step() {
+    x_old_ = x_new_;
+    dx_old_ = dx_new_;
+    t_old_ = t_new_;
+    auto sys = [this](const State& x, State& dx, double t) { call(x, dx, t); };
+    for (;;) {
+      const double room = t_stop_ - t_old_;
+      const bool last = dt_ >= room;
+      const double dt = last ? room : dt_;
+      State err;
+      stepper_.do_step(sys, x_old_, dx_old_, t_old_, x_new_, dx_new_, dt, err);
+      const double e = (err.array().abs() / (opt_.atol + opt_.rtol * x_old_.array().abs())).maxCoeff();
+      const bool finite = x_new_.allFinite() && dx_new_.allFinite() && std::isfinite(e);
+      if (finite && e <= 1.0) {
+        ++stats_.steps;
+        t_new_ = last ? t_stop_ : t_old_ + dt;
+        const double grow = e < 0.5 ? std::min(5.0, 0.9 * std::pow(std::max(e, 1e-10), -1.0 / 5)) : 1.0;
+        dt_ = std::max(dt_, dt) * grow;  // a short last step does not shrink the next segment's
+        return true;
+      }
+      ++stats_.error_test_failures;
+      dt_ = finite ? dt * std::max(0.2, 0.9 * std::pow(e, -1.0 / 4)) : 0.25 * dt;
+      if (!(dt_ > 1e-14 * std::max(1.0, std::abs(t_old_)))) return false;
+    }
+  }
+
+  void interpolate(double t, State& x) {
+    if (t >= t_new_) {
+      x = x_new_;
+    } else if (t <= t_old_) {
+      x = x_old_;
+    } else {
+      stepper_.calc_state(t, x, x_old_, dx_old_, t_old_, x_new_, dx_new_, t_new_);
+    }
+  }
+
+  double g_at(int i, double t) {
+    State x;
+    interpolate(t, x);
+    std::array<double, Model::n_events> g{};
+    model_->events(t, x, g);
+    return g[i];
+  }
+
+  /// Root of event i in (t_old_, t_new_] by the Illinois method on the interpolant.
+  double locate(int i, double ga, double gb) {
+    double a = t_old_, b = t_new_;
+    if (gb == 0) return b;
+    int side = 0;
+    for (int it = 0; it < 100 && b - a > 4 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(b)); ++it) {
+      const double c = (a * gb - b * ga) / (gb - ga);
+      const double gc = g_at(i, c);
+      if (gc == 0) return c;
+      if (std::signbit(gc) == std::signbit(gb)) {
+        b = c;
+        gb = gc;
+        if (side == -1) ga *= 0.5;
+        side = -1;
+      } else {
+        a = c;
+        ga = gc;
+        if (side == +1) gb *= 0.5;
+        side = +1;
+      }
+    }
+    return b;
+  }
+
+  Advance<Model> fail(Advance<Model>& a, Status s, std::string msg, State& x, double& t) {
+    a.kind = Advance<Model>::failed;
+    a.status = s;
+    a.message = std::move(msg);
+    x = x_new_;
+    t = t_new_;
+    return a;
+  }
+
+  IntegratorOptions opt_;
+  Dopri stepper_;
+  const Model* model_ = nullptr;
+  double t_stop_ = 0, t_old_ = 0, t_new_ = 0, dt_ = 0;
+  State x_old_, x_new_, dx_old_, dx_new_;
+  std::array<double, Model::n_events> g_new_{};
+  Stats stats_;
+};
+
+}  // namespace comanip

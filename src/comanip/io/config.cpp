@@ -1,0 +1,255 @@
+#include "comanip/io/config.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <numbers>
+#include <fmt/format.h>
+#include <stdexcept>
+#include <toml++/toml.h>
+
+#include "comanip/model/geometry.hpp"
+
+namespace comanip {
+namespace {
+
+using Type = ConfigValue::Type;
+
+std::string num(double v) { return fmt::format("{}", v); }  // shortest round-trip form
+
+double parse_number(const std::string& key, const std::string& s) {
+  double v = 0;
+  const char* b = s.data();
+  const char* e = b + s.size();
+  auto [p, ec] = std::from_chars(b, e, v);
+  if (ec != std::errc() || p != e || s.empty())
+    throw std::invalid_argument(fmt::format("{} must be a number, got '{}'", key, s));
+  return v;
+}
+
+template <class Get>
+ConfigKey number_key(std::string name, std::string unit, std::string desc, Get ref, double scale = 1.0) {
+  return {name, unit, desc, Type::number,
+          [ref, scale](Config& c, const ConfigValue& v) { ref(c) = v.number * scale; },
+          [ref, scale](const Config& c) { return num(ref(const_cast<Config&>(c)) / scale); }};
+}
+
+template <class Get>
+ConfigKey alias_key(std::string name, std::string unit, std::string desc, Get set_both) {
+  return {name, unit, desc, Type::number, [set_both](Config& c, const ConfigValue& v) { set_both(c, v.number); }, {}};
+}
+
+Signal::Kind signal_kind(const std::string& key, const std::string& s) {
+  if (s == "constant") return Signal::Kind::constant;
+  if (s == "sinusoid") return Signal::Kind::sinusoid;
+  if (s == "step") return Signal::Kind::step;
+  throw std::invalid_argument(fmt::format("{} must be constant, sinusoid or step, got '{}'", key, s));
+}
+
+void add_signal(std::vector<ConfigKey>& keys, const std::string& prefix, Signal Motion::*member,
+                const std::string& unit) {
+  auto sig = [member](Config& c) -> Signal& { return c.params.motion.*member; };
+  keys.push_back({prefix + ".kind", "", "constant | sinusoid | step", Type::text,
+                  [sig, prefix](Config& c, const ConfigValue& v) { sig(c).kind = signal_kind(prefix + ".kind", v.text); },
+                  [sig](const Config& c) { return std::string(to_string(sig(const_cast<Config&>(c)).kind)); }});
+  keys.push_back(number_key(prefix + ".value", unit, "constant part (before the step)",
+                            [sig](Config& c) -> double& { return sig(c).value; }));
+  keys.push_back(number_key(prefix + ".amplitude", unit, "sinusoid amplitude or step height",
+                            [sig](Config& c) -> double& { return sig(c).amplitude; }));
+  keys.push_back(number_key(prefix + ".omega", "rad/s", "sinusoid angular frequency",
+                            [sig](Config& c) -> double& { return sig(c).omega; }));
+  keys.push_back(number_key(prefix + ".phase_deg", "deg", "sinusoid phase",
+                            [sig](Config& c) -> double& { return sig(c).phase; }, std::numbers::pi / 180));
+  keys.push_back(number_key(prefix + ".t_step", "s", "step time",
+                            [sig](Config& c) -> double& { return sig(c).t_step; }));
+}
+
+template <class E>
+ConfigKey variant_key(std::string name, std::string desc, E Variants::*member, E derived, E printed,
+                      const char* derived_name) {
+  return {name, "", desc, Type::text,
+          [=](Config& c, const ConfigValue& v) {
+            if (v.text == derived_name) c.params.variants.*member = derived;
+            else if (v.text == "printed") c.params.variants.*member = printed;
+            else throw std::invalid_argument(fmt::format("{} must be {} or printed, got '{}'", name, derived_name, v.text));
+          },
+          [=](const Config& c) { return std::string(to_string(c.params.variants.*member)); }};
+}
+
+std::vector<ConfigKey> make_keys() {
+  constexpr double deg = std::numbers::pi / 180;
+  std::vector<ConfigKey> k;
+#define REF(expr) [](Config & c) -> double& { return c.expr; }
+  k.push_back({"run.model", "", "reduced | full | compliant", Type::text,
+               [](Config& c, const ConfigValue& v) { c.model = model_from_string(v.text); },
+               [](const Config& c) { return std::string(to_string(c.model)); }});
+  k.push_back({"run.integrator", "", "cvode | odeint", Type::text,
+               [](Config& c, const ConfigValue& v) { c.backend = backend_from_string(v.text); },
+               [](const Config& c) { return std::string(to_string(c.backend)); }});
+  k.push_back(number_key("plant.d", "m", "true grasp distance d", REF(params.plant.d)));
+  k.push_back(number_key("plant.stiffness", "N/m", "compliant object stiffness K", REF(params.plant.stiffness)));
+  k.push_back(number_key("plant.theta1_deg", "deg", "rotation of arm 1's base frame", REF(params.plant.theta1), deg));
+  k.push_back(number_key("plant.theta2_deg", "deg", "rotation of arm 2's base frame", REF(params.plant.theta2), deg));
+  k.push_back(number_key("initial.eps1_deg", "deg", "angular error eps1(0)", REF(initial.eps1), deg));
+  k.push_back(number_key("initial.eps2_deg", "deg", "angular error eps2(0)", REF(initial.eps2), deg));
+  k.push_back(number_key("initial.d_hat", "m", "distance estimate d_hat(0)", REF(initial.d_hat)));
+  k.push_back(number_key("initial.phi_o_deg", "deg", "object angle phi_o(0)", REF(initial.phi_o), deg));
+  k.push_back(number_key("force.k_p1", "m/(N s)", "force gain of arm 1", REF(params.force.k_p1)));
+  k.push_back(number_key("force.k_p2", "m/(N s)", "force gain of arm 2", REF(params.force.k_p2)));
+  k.push_back(alias_key("force.k_p", "m/(N s)", "both force gains", [](Config& c, double v) {
+    c.params.force.k_p1 = c.params.force.k_p2 = v;
+  }));
+  k.push_back(number_key("force.f_d", "N", "desired force f^d", REF(params.force.f_d)));
+  k.push_back({"adapt.enabled", "", "adaptive law (37) on at t_on", Type::boolean,
+               [](Config& c, const ConfigValue& v) { c.params.adapt.enabled = v.boolean; },
+               [](const Config& c) { return std::string(c.params.adapt.enabled ? "true" : "false"); }});
+  k.push_back(number_key("adapt.k_eps1", "1/s", "adaptive gain k_eps1", REF(params.adapt.k_eps1)));
+  k.push_back(number_key("adapt.k_eps2", "1/s", "adaptive gain k_eps2", REF(params.adapt.k_eps2)));
+  k.push_back(alias_key("adapt.k_eps", "1/s", "both k_eps gains", [](Config& c, double v) {
+    c.params.adapt.k_eps1 = c.params.adapt.k_eps2 = v;
+  }));
+  k.push_back(number_key("adapt.k_delta", "1/m^2", "adaptive gain k_delta", REF(params.adapt.k_delta)));
+  k.push_back(number_key("adapt.t_on", "s", "time the adaptive law switches on", REF(params.adapt.t_on)));
+  k.push_back(number_key("adapt.t_off", "s", "time it switches off (inf: never)", REF(params.adapt.t_off)));
+  add_signal(k, "motion.v_o", &Motion::v_o, "m/s");
+  add_signal(k, "motion.phi_dot", &Motion::phi_dot, "rad/s");
+  k.push_back(variant_key("variants.psi", "psi (34): derived | printed", &Variants::psi, Variants::Psi::derived,
+                          Variants::Psi::printed, "derived"));
+  k.push_back(variant_key("variants.force", "force (24): derived | printed", &Variants::force,
+                          Variants::Force::derived, Variants::Force::printed, "derived"));
+  k.push_back(variant_key("variants.sensing", "sensing (44): wrapped | printed", &Variants::sensing,
+                          Variants::Sensing::wrapped, Variants::Sensing::printed, "wrapped"));
+  k.push_back(number_key("integrator.rtol", "", "relative tolerance", REF(integrator.rtol)));
+  k.push_back(number_key("integrator.atol", "", "absolute tolerance", REF(integrator.atol)));
+  k.push_back({"integrator.max_steps", "", "total internal steps allowed", Type::number,
+               [](Config& c, const ConfigValue& v) {
+                 if (!(v.number >= 1 && v.number <= 1e15) || v.number != std::floor(v.number))
+                   throw std::invalid_argument(fmt::format("integrator.max_steps must be a positive integer, got {}", v.number));
+                 c.integrator.max_steps = static_cast<long>(v.number);
+               },
+               [](const Config& c) { return std::to_string(c.integrator.max_steps); }});
+  k.push_back(number_key("integrator.horizon", "s", "final time", REF(integrator.horizon)));
+  k.push_back(number_key("integrator.dt_out", "s", "output step", REF(integrator.dt_out)));
+#undef REF
+  return k;
+}
+
+const ConfigKey& find_key(const std::string& key) {
+  for (const auto& k : config_keys())
+    if (k.name == key) return k;
+  throw std::invalid_argument(fmt::format("unknown config key '{}'", key));
+}
+
+void walk(Config& c, const toml::table& t, const std::string& prefix, const std::string& source) {
+  for (const auto& [k, node] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const auto where = [&] {
+      const auto& s = node.source().begin;
+      return fmt::format("{}:{}", source, s.line);
+    };
+    if (const auto* sub = node.as_table()) {
+      walk(c, *sub, key, source);
+      continue;
+    }
+    try {
+      const ConfigKey& ck = find_key(key);
+      ConfigValue v;
+      v.type = ck.type;
+      if (ck.type == Type::number) {
+        if (auto d = node.value<double>()) v.number = *d;
+        else throw std::invalid_argument(fmt::format("{} must be a number", key));
+      } else if (ck.type == Type::boolean) {
+        if (auto b = node.value<bool>()) v.boolean = *b;
+        else throw std::invalid_argument(fmt::format("{} must be true or false", key));
+      } else {
+        if (auto s = node.value<std::string>()) v.text = *s;
+        else throw std::invalid_argument(fmt::format("{} must be a string", key));
+      }
+      ck.set(c, v);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("{}: {}", where(), e.what()));
+    }
+  }
+}
+
+}  // namespace
+
+const char* to_string(ModelKind m) {
+  switch (m) {
+    case ModelKind::reduced: return "reduced";
+    case ModelKind::full: return "full";
+    case ModelKind::compliant: return "compliant";
+  }
+  return "?";
+}
+
+ModelKind model_from_string(const std::string& s) {
+  if (s == "reduced") return ModelKind::reduced;
+  if (s == "full") return ModelKind::full;
+  if (s == "compliant") return ModelKind::compliant;
+  throw std::invalid_argument(fmt::format("model must be reduced, full or compliant, got '{}'", s));
+}
+
+void Config::validate() const {
+  params.validate();
+  initial.validate();
+  integrator.validate();
+}
+
+const std::vector<ConfigKey>& config_keys() {
+  static const std::vector<ConfigKey> keys = make_keys();
+  return keys;
+}
+
+void set_key(Config& c, const std::string& key, const ConfigValue& v) { find_key(key).set(c, v); }
+
+void apply_assignment(Config& c, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::invalid_argument(fmt::format("--set expects key=value, got '{}'", assignment));
+  const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  const ConfigKey& k = find_key(key);
+  ConfigValue v;
+  v.type = k.type;
+  if (k.type == Type::number) {
+    v.number = parse_number(key, text);
+  } else if (k.type == Type::boolean) {
+    if (text == "true" || text == "1") v.boolean = true;
+    else if (text == "false" || text == "0") v.boolean = false;
+    else throw std::invalid_argument(fmt::format("{} must be true or false, got '{}'", key, text));
+  } else {
+    v.text = text;
+  }
+  k.set(c, v);
+}
+
+void apply_toml_string(Config& c, const std::string& text, const std::string& source) {
+  toml::table t;
+  try {
+    t = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw std::invalid_argument(fmt::format("{}:{}: malformed TOML: {}", source, e.source().begin.line, e.description()));
+  }
+  walk(c, t, "", source);
+}
+
+void apply_toml_file(Config& c, const std::string& path) {
+  toml::table t;
+  try {
+    t = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    const auto& d = e.description();
+    if (e.source().begin.line == 0 || d.find("File could not be opened") != std::string_view::npos)
+      throw std::invalid_argument(fmt::format("cannot read config file '{}': {}", path, d));
+    throw std::invalid_argument(fmt::format("{}:{}: malformed TOML: {}", path, e.source().begin.line, d));
+  }
+  walk(c, t, "", path);
+}
+
+std::vector<std::array<std::string, 3>> describe(const Config& c) {
+  std::vector<std::array<std::string, 3>> out;
+  for (const auto& k : config_keys())
+    if (k.get) out.push_back({k.name, k.get(c), k.unit});
+  return out;
+}
+
+}  // namespace comanip

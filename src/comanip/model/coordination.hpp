@@ -1,0 +1,106 @@
+#pragma once
+// Closed-form coordination, force and velocity analysis (Section II-B..D, III)
+// as functions of the angular errors eps_i = phi_i - phi_o (11).
+//
+//   v_omega_hat = d_hat phi_dot^d / 2                                     (17)
+//   D  = k_p1 cos^2 eps1 + k_p2 cos^2 eps2
+//   f  = [(sin eps2 - sin eps1) v_o^d + (sin eps1 + sin eps2) v_omega_hat
+//         - f^d (k_p1 cos eps1 + k_p2 cos eps2)] / D                      (23) -> (24) for any f^d
+//   df1 = -f cos eps1 - f^d,   df2 = f cos eps2 + f^d                     (20)-(22)
+//   xi  = (k_p1 sin eps1 cos eps1 + k_p2 sin eps2 cos eps2) / D           (35)
+//   psi = (cos eps2 - cos eps1) v_o^d + (cos eps2 + cos eps1) v_omega_hat
+//         + xi [(sin eps2 - sin eps1) v_o^d + (sin eps1 + sin eps2) v_omega_hat]
+//         + f^d k_p1 k_p2 (cos eps2 - cos eps1) sin(eps1 - eps2) / D       (34), derived
+//   phi_dot_o = psi / d                                                    (30), (33)
+//   v_o = [(cos eps1 + cos eps2) v_o^d + (cos eps2 - cos eps1) v_omega_hat
+//          + k_p1 sin eps1 df1 + k_p2 sin eps2 df2] / 2                    (29)
+//
+// Sign convention (docs/paper-notes.md): f > 0 compresses the object, f < 0 pulls
+// it; f_i in (22) is the force the object exerts on sensor i. Only this reading
+// makes the printed force loop (19)-(21) stable. At eps = 0 the loop settles at
+// f = -f^d, so the paper's f^d = -5 N is a 5 N squeeze.
+//
+// Variants::Psi::printed is (34) as printed: the xi-terms carry the opposite
+// sign and there is no f^d term. Variants::Force::printed is (24) as printed
+// (valid for f^d = 0 only).
+#include <cmath>
+
+#include "comanip/model/parameters.hpp"
+
+namespace comanip {
+
+/// Inputs of the closed forms at one instant.
+template <class T>
+struct Errors {
+  T eps1, eps2;     ///< angular errors [rad]
+  T v_omega_hat;    ///< (17) [m/s]
+  double v_o;       ///< v_o^d [m/s]
+};
+
+template <class T>
+struct ForceTerms {
+  T D;      ///< k_p1 cos^2 eps1 + k_p2 cos^2 eps2 [m/(N s)]
+  T f;      ///< interaction force, > 0 compression [N]
+  T df1;    ///< force error (20) [N]
+  T df2;    ///< force error (21) [N]
+};
+
+template <class T>
+T v_omega_hat(const T& d_hat, double phi_dot_d) {  // (17)
+  return 0.5 * d_hat * phi_dot_d;
+}
+
+/// Interaction force from the constraint (23), solved for any f^d.
+template <class T>
+ForceTerms<T> force_terms(const Errors<T>& e, const ForceControl& fc,
+                          Variants::Force variant = Variants::Force::derived) {
+  using std::cos, std::sin;
+  const T c1 = cos(e.eps1), c2 = cos(e.eps2), s1 = sin(e.eps1), s2 = sin(e.eps2);
+  ForceTerms<T> r;
+  r.D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
+  T num = (s2 - s1) * e.v_o + (s1 + s2) * e.v_omega_hat;
+  if (variant == Variants::Force::derived) num -= fc.f_d * (fc.k_p1 * c1 + fc.k_p2 * c2);
+  r.f = num / r.D;
+  r.df1 = -r.f * c1 - fc.f_d;  // (20) with f_1 = -f c_o
+  r.df2 = r.f * c2 + fc.f_d;   // (21) with f_2 = +f c_o
+  return r;
+}
+
+template <class T>
+T xi(const T& eps1, const T& eps2, const ForceControl& fc) {  // (35)
+  using std::cos, std::sin;
+  const T c1 = cos(eps1), c2 = cos(eps2);
+  return (fc.k_p1 * sin(eps1) * c1 + fc.k_p2 * sin(eps2) * c2) / (fc.k_p2 * c2 * c2 + fc.k_p1 * c1 * c1);
+}
+
+/// psi = d * phi_dot_o (33)-(34).
+template <class T>
+T psi(const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
+  using std::cos, std::sin;
+  const T c1 = cos(e.eps1), c2 = cos(e.eps2), s1 = sin(e.eps1), s2 = sin(e.eps2);
+  const T x = xi(e.eps1, e.eps2, fc);
+  const T base = (c2 - c1) * e.v_o + (c2 + c1) * e.v_omega_hat;
+  if (variant == Variants::Psi::printed)
+    return base + x * (s1 - s2) * e.v_o - x * (s1 + s2) * e.v_omega_hat;
+  const T D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
+  return base + x * ((s2 - s1) * e.v_o + (s1 + s2) * e.v_omega_hat) +
+         fc.f_d * fc.k_p1 * fc.k_p2 * (c2 - c1) * sin(e.eps1 - e.eps2) / D;
+}
+
+/// Object translational velocity along n(c_o) (29).
+template <class T>
+T object_velocity(const Errors<T>& e, const ForceControl& fc) {
+  using std::cos, std::sin;
+  const auto ft = force_terms(e, fc);
+  const T c1 = cos(e.eps1), c2 = cos(e.eps2);
+  return 0.5 * ((c1 + c2) * e.v_o + (c2 - c1) * e.v_omega_hat + fc.k_p1 * sin(e.eps1) * ft.df1 +
+                fc.k_p2 * sin(e.eps2) * ft.df2);
+}
+
+/// Excitation condition (45): true when a zero force error tells eps = 0.
+/// Returns the residual tan((eps1-eps2)/2) v_o^d - tan((eps1+eps2)/2) v_omega_hat.
+inline double excitation_residual(double eps1, double eps2, double v_o, double v_omega_hat) {
+  return std::tan(0.5 * (eps1 - eps2)) * v_o - std::tan(0.5 * (eps1 + eps2)) * v_omega_hat;
+}
+
+}  // namespace comanip

@@ -1,0 +1,20 @@
+#pragma once
+// Lyapunov functions of the error dynamics (39).
+//   V   = (eps1^2 + eps2^2 + (delta_hat - delta)^2) / 2            (40)
+//   V_w = (eps1^2 + eps2^2 + (delta_hat - delta)^2 / k_delta) / 2  (weighted)
+// Along (39), V_dot = -k_eps1 eps1^2 - k_eps2 eps2^2 + (1 - k_delta)(delta_hat - delta)(eps1 + eps2) psi,
+// which is (41) for k_delta = 1; V_w has V_w_dot = -k_eps1 eps1^2 - k_eps2 eps2^2 for every k_delta > 0.
+namespace comanip {
+
+inline double lyapunov(double eps1, double eps2, double delta_hat, double delta, double weight = 1.0) {
+  const double e = delta_hat - delta;
+  return 0.5 * (eps1 * eps1 + eps2 * eps2 + e * e / weight);
+}
+
+/// Time derivative of lyapunov() from a state derivative.
+inline double lyapunov_rate(double eps1, double eps2, double delta_hat, double delta, double eps1_dot,
+                            double eps2_dot, double delta_hat_dot, double weight = 1.0) {
+  return eps1 * eps1_dot + eps2 * eps2_dot + (delta_hat - delta) * delta_hat_dot / weight;
+}
+
+}  // namespace comanip

@@ -1,0 +1,80 @@
+#pragma once
+// Reduced model: the error dynamics of the closed loop, (33)-(39).
+// State x = [eps1, eps2, delta_hat, phi_o]  (rad, rad, 1/m, rad).
+//
+//   phi_dot_o = delta psi(eps, delta_hat, x_dot_o^d)                 (33)
+//   adaptive law on  (37) -> (39):
+//     eps_dot_i     = (delta_hat - delta) psi - k_eps_i eps_i
+//     delta_hat_dot = -k_delta (eps1 + eps2) psi
+//   adaptive law off: the estimates only rotate with phi_dot^d (18):
+//     eps_dot_i     = phi_dot^d - delta psi,   delta_hat_dot = 0
+//
+// psi uses v_omega_hat = phi_dot^d / (2 delta_hat) (17), (32).
+// Events (integrator root functions):
+//   0  cos eps1 = 0  }  |eps_i| = pi/2: (44) can no longer tell eps_i (sigma_i flips);
+//   1  cos eps2 = 0  }  both at once is D = 0, where f and xi are unbounded (35)
+//   2  delta_hat = 0    d_hat unbounded, v_omega_hat unbounded (17)
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+
+#include "comanip/model/coordination.hpp"
+#include "comanip/model/parameters.hpp"
+
+namespace comanip {
+
+struct ReducedModel {
+  static constexpr int dim = 4;
+  static constexpr int n_events = 3;
+  using State = Eigen::Matrix<double, dim, 1>;
+  enum Index { eps1 = 0, eps2 = 1, delta_hat = 2, phi_o = 3 };
+
+  ModelParams p;
+
+  explicit ReducedModel(ModelParams params) : p(std::move(params)) {}
+
+  static State initial_state(const Initial& ini) {
+    return State(ini.eps1, ini.eps2, 1.0 / ini.d_hat, ini.phi_o);
+  }
+
+  template <class T>
+  Errors<T> errors(double t, const Eigen::Matrix<T, dim, 1>& x) const {
+    return {x[eps1], x[eps2], 0.5 * p.motion.phi_dot(t) / x[delta_hat], p.motion.v_o(t)};
+  }
+
+  template <class T>
+  void rhs(double t, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
+    const double delta = 1.0 / p.plant.d;
+    const T ps = psi(errors(t, x), p.force, p.variants.psi);
+    dx[phi_o] = delta * ps;  // (33)
+    if (p.adapt.active(t)) {  // (39)
+      dx[eps1] = (x[delta_hat] - delta) * ps - p.adapt.k_eps1 * x[eps1];
+      dx[eps2] = (x[delta_hat] - delta) * ps - p.adapt.k_eps2 * x[eps2];
+      dx[delta_hat] = -p.adapt.k_delta * (x[eps1] + x[eps2]) * ps;
+    } else {  // (18)
+      const double w = p.motion.phi_dot(t);
+      dx[eps1] = w - delta * ps;
+      dx[eps2] = w - delta * ps;
+      dx[delta_hat] = T(0);
+    }
+  }
+
+  void events(double, const State& x, std::array<double, n_events>& g) const {
+    g[0] = std::cos(x[eps1]);
+    g[1] = std::cos(x[eps2]);
+    g[2] = x[delta_hat];
+  }
+  static constexpr std::array<const char*, n_events> event_names{"cos_eps1_zero", "cos_eps2_zero",
+                                                                  "delta_hat_zero"};
+
+  /// Fired events that mean a singular set (the rest leave the domain of validity
+  /// |eps_i| < pi/2 of (44)); both cos eps_i = 0 at once is D = 0.
+  static bool singular(const std::array<bool, n_events>& fired) { return fired[2] || (fired[0] && fired[1]); }
+
+  /// Times where the right-hand side is discontinuous.
+  std::array<double, 4> breakpoints() const {
+    return {p.adapt.t_on, p.adapt.t_off, p.motion.v_o.breakpoint(), p.motion.phi_dot.breakpoint()};
+  }
+};
+
+}  // namespace comanip

@@ -1,0 +1,30 @@
+find_package(GTest CONFIG QUIET)
+if(NOT GTest_FOUND)
+  message(FATAL_ERROR "comanip's tests need GoogleTest: install the Debian package 'libgtest-dev'")
+endif()
+include(GoogleTest)
+
+# One executable per source directory keeps the link count (and build time on
+# two cores) low; tests/ mirrors src/.
+function(comanip_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE comanip::comanip GTest::gtest_main comanip_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE COMANIP_BINARY="$<TARGET_FILE:comanip_cli>"
+                                             COMANIP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+file(GLOB model_tests CONFIGURE_DEPENDS model/*_test.cpp)
+file(GLOB integrate_tests CONFIGURE_DEPENDS integrate/*_test.cpp)
+file(GLOB io_tests CONFIGURE_DEPENDS io/*_test.cpp cli/*_test.cpp)
+if(model_tests)
+  comanip_test(model_tests ${model_tests})
+endif()
+if(integrate_tests)
+  comanip_test(integrate_tests ${integrate_tests})
+endif()
+if(io_tests)
+  comanip_test(io_tests ${io_tests})
+  add_dependencies(io_tests comanip_cli)
+endif()
