@@ -1,11 +1,5 @@
-add_library(comanip
-  comanip/model/parameters.cpp
-  comanip/integrate/integrate.cpp
-  comanip/io/config.cpp
-  comanip/io/csv.cpp
-  comanip/io/scenarios.cpp
-  comanip/simulate.cpp
-)
+file(GLOB_RECURSE comanip_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/comanip/*.cpp)
+add_library(comanip ${comanip_sources})
 add_library(comanip::comanip ALIAS comanip)
 target_include_directories(comanip PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_compile_features(comanip PUBLIC cxx_std_20)
