@@ -148,7 +148,9 @@ struct EndEffectorModel {
 
   /// Fired events that mean a singular set (the rest leave the domain of validity
   /// |eps_i| < pi/2 of (44)); both cos eps_i = 0 at once is D = 0.
-  static bool singular(const std::array<bool, n_events>& fired) { return fired[2] || fired[3] || (fired[0] && fired[1]); }
+  static bool singular(const std::array<bool, n_events>& fired) {
+    return fired[2] || fired[3] || (fired[0] && fired[1]);
+  }
 
   std::array<double, 4> breakpoints() const {
     return {p.adapt.t_on, p.adapt.t_off, p.motion.v_o.breakpoint(), p.motion.phi_dot.breakpoint()};

@@ -14,6 +14,7 @@
 //   0  cos eps1 = 0  }  |eps_i| = pi/2: (44) can no longer tell eps_i (sigma_i flips);
 //   1  cos eps2 = 0  }  both at once is D = 0, where f and xi are unbounded (35)
 //   2  delta_hat = 0    d_hat unbounded, v_omega_hat unbounded (17)
+//   3  f = 0 while the adaptive law runs: the arms cannot infer eps_i from (44)
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
@@ -25,7 +26,7 @@ namespace comanip {
 
 struct ReducedModel {
   static constexpr int dim = 4;
-  static constexpr int n_events = 3;
+  static constexpr int n_events = 4;
   using State = Eigen::Matrix<double, dim, 1>;
   enum Index { eps1 = 0, eps2 = 1, delta_hat = 2, phi_o = 3 };
 
@@ -63,13 +64,16 @@ struct ReducedModel {
     g[0] = std::cos(x[eps1]);
     g[1] = std::cos(x[eps2]);
     g[2] = x[delta_hat];
+    g[3] = p.adapt.active(t) ? force_terms(errors(t, x), p.force, p.variants.force).f : 1.0;
   }
   static constexpr std::array<const char*, n_events> event_names{"cos_eps1_zero", "cos_eps2_zero",
-                                                                  "delta_hat_zero"};
+                                                                  "delta_hat_zero", "force_zero"};
 
   /// Fired events that mean a singular set (the rest leave the domain of validity
   /// |eps_i| < pi/2 of (44)); both cos eps_i = 0 at once is D = 0.
-  static bool singular(const std::array<bool, n_events>& fired) { return fired[2] || (fired[0] && fired[1]); }
+  static bool singular(const std::array<bool, n_events>& fired) {
+    return fired[2] || fired[3] || (fired[0] && fired[1]);
+  }
 
   /// Times where the right-hand side is discontinuous.
   std::array<double, 4> breakpoints() const {
