@@ -60,7 +60,7 @@ struct ReducedModel {
     }
   }
 
-  void events(double, const State& x, std::array<double, n_events>& g) const {
+  void events(double t, const State& x, std::array<double, n_events>& g) const {
     g[0] = std::cos(x[eps1]);
     g[1] = std::cos(x[eps2]);
     g[2] = x[delta_hat];
