@@ -16,7 +16,7 @@
 // from the arm controller itself (no closed form (24) is used).
 // CompliantModel: the object is a spring of stiffness K and rest length d along
 // the grasp line; f = K (d - |p2 - p1|) (> 0 compression), f_1 = -f c_o, f_2 = f c_o.
-// Events: cos eps_i = 0 (geometric), delta_hat = 0, f = 0 while adapting ((44) undefined).
+// Events: ClosedLoopEvents (events.hpp), with the geometric eps_i.
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <array>
@@ -24,6 +24,7 @@
 
 #include "comanip/model/arm.hpp"
 #include "comanip/model/coordination.hpp"
+#include "comanip/model/events.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/model/parameters.hpp"
 
@@ -46,9 +47,8 @@ struct EndEffectorSnapshot {
 enum class ObjectKind { rigid, compliant };
 
 template <ObjectKind Kind>
-struct EndEffectorModel {
+struct EndEffectorModel : ClosedLoopEvents {
   static constexpr int dim = 7;
-  static constexpr int n_events = 4;
   static constexpr bool stiff = Kind == ObjectKind::compliant;  ///< CVODE BDF + Jacobian
   using State = Eigen::Matrix<double, dim, 1>;
   enum Index { p1x = 0, p1y, p2x, p2y, phi_hat1, phi_hat2, delta_hat };
@@ -143,18 +143,8 @@ struct EndEffectorModel {
     g[2] = x[delta_hat];
     g[3] = p.adapt.active(t) ? snapshot(t, x).f : 1.0;
   }
-  static constexpr std::array<const char*, n_events> event_names{"cos_eps1_zero", "cos_eps2_zero",
-                                                                  "delta_hat_zero", "force_zero"};
 
-  /// Fired events that mean a singular set (the rest leave the domain of validity
-  /// |eps_i| < pi/2 of (44)); both cos eps_i = 0 at once is D = 0.
-  static bool singular(const std::array<bool, n_events>& fired) {
-    return fired[2] || fired[3] || (fired[0] && fired[1]);
-  }
-
-  std::array<double, 4> breakpoints() const {
-    return {p.adapt.t_on, p.adapt.t_off, p.motion.v_o.breakpoint(), p.motion.phi_dot.breakpoint()};
-  }
+  std::array<double, 4> breakpoints() const { return comanip::breakpoints(p); }
 
  private:
   /// Sensor force f_1 in {R} from the rigid constraint; velocity(i, f_i) is arm i's v_r in {R}.

@@ -10,23 +10,19 @@
 //     eps_dot_i     = phi_dot^d - delta psi,   delta_hat_dot = 0
 //
 // psi uses v_omega_hat = phi_dot^d / (2 delta_hat) (17), (32).
-// Events (integrator root functions):
-//   0  cos eps1 = 0  }  |eps_i| = pi/2: (44) can no longer tell eps_i (sigma_i flips);
-//   1  cos eps2 = 0  }  both at once is D = 0, where f and xi are unbounded (35)
-//   2  delta_hat = 0    d_hat unbounded, v_omega_hat unbounded (17)
-//   3  f = 0 while the adaptive law runs: the arms cannot infer eps_i from (44)
+// Events: ClosedLoopEvents (events.hpp), with the geometric eps_i.
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
 
 #include "comanip/model/coordination.hpp"
+#include "comanip/model/events.hpp"
 #include "comanip/model/parameters.hpp"
 
 namespace comanip {
 
-struct ReducedModel {
+struct ReducedModel : ClosedLoopEvents {
   static constexpr int dim = 4;
-  static constexpr int n_events = 4;
   using State = Eigen::Matrix<double, dim, 1>;
   enum Index { eps1 = 0, eps2 = 1, delta_hat = 2, phi_o = 3 };
 
@@ -66,19 +62,8 @@ struct ReducedModel {
     g[2] = x[delta_hat];
     g[3] = p.adapt.active(t) ? force_terms(errors(t, x), p.force, p.variants.force).f : 1.0;
   }
-  static constexpr std::array<const char*, n_events> event_names{"cos_eps1_zero", "cos_eps2_zero",
-                                                                  "delta_hat_zero", "force_zero"};
 
-  /// Fired events that mean a singular set (the rest leave the domain of validity
-  /// |eps_i| < pi/2 of (44)); both cos eps_i = 0 at once is D = 0.
-  static bool singular(const std::array<bool, n_events>& fired) {
-    return fired[2] || fired[3] || (fired[0] && fired[1]);
-  }
-
-  /// Times where the right-hand side is discontinuous.
-  std::array<double, 4> breakpoints() const {
-    return {p.adapt.t_on, p.adapt.t_off, p.motion.v_o.breakpoint(), p.motion.phi_dot.breakpoint()};
-  }
+  std::array<double, 4> breakpoints() const { return comanip::breakpoints(p); }
 };
 
 }  // namespace comanip
