@@ -3,6 +3,7 @@ project(comanip VERSION 0.1.0 LANGUAGES CXX)
 
 option(COMANIP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COMANIP_WERROR "Treat warnings as errors" OFF)
+option(COMANIP_BUILD_BENCH "Build the Google Benchmark programs under bench/" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -42,6 +43,9 @@ configure_file(src/comanip/version.hpp.in ${CMAKE_BINARY_DIR}/generated/comanip/
 
 add_subdirectory(src)
 add_subdirectory(analysis)
+if(COMANIP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 if(COMANIP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
