@@ -10,6 +10,7 @@
 
 namespace comanip::cli {
 std::function<int()> add_simulate(CLI::App& app);
+std::function<int()> add_reproduce(CLI::App& app);
 }
 
 int main(int argc, char** argv) {
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::map<std::string, std::function<int()>> actions;
   actions["simulate"] = add_simulate(app);
+  actions["reproduce"] = add_reproduce(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
