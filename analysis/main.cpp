@@ -11,6 +11,7 @@
 namespace comanip::cli {
 std::function<int()> add_simulate(CLI::App& app);
 std::function<int()> add_reproduce(CLI::App& app);
+std::function<int()> add_forcemap(CLI::App& app);
 }
 
 int main(int argc, char** argv) {
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
   std::map<std::string, std::function<int()>> actions;
   actions["simulate"] = add_simulate(app);
   actions["reproduce"] = add_reproduce(app);
+  actions["forcemap"] = add_forcemap(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
