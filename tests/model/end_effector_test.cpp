@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -119,6 +120,56 @@ TEST(EndEffector, CompliantForceApproachesRigidAtRateOneOverK) {
   }
 }
 
+/// Reduced-model samples in the same layout (eps are the true errors by construction).
+std::vector<Sample> run_reduced(const ReducedModel& m, const Initial& ini, const IntegratorOptions& opt) {
+  std::vector<Sample> out;
+  const auto res = integrate(m, m.initial_state(ini), opt, Backend::cvode, [&](double t, const ReducedModel::State& x) {
+    out.push_back({t, 1.0 / x[ReducedModel::delta_hat], x[ReducedModel::eps1], x[ReducedModel::eps2], m.p.plant.d});
+  });
+  EXPECT_TRUE(res.ok()) << res.message;
+  return out;
+}
+
+// The reduced model (39) is the full model seen through the closed forms: the same
+// eps(t), d_hat(t), with and without the adaptive law, with v_o^d != 0, unequal gains
+// and rotated arm frames.
+TEST(EndEffector, ReducedModelReproducesFullModel) {
+  std::vector<std::pair<const char*, Config>> cases;
+  cases.emplace_back("fig8, eps(0) = (10, -5) deg", fig8_short(40.0));
+  {
+    Config c = fig8_short(40.0);
+    c.params.force = {0.0015, 0.0007, -3.0};
+    c.params.plant.theta1 = rad(-60.0);
+    c.params.plant.theta2 = rad(150.0);
+    c.params.motion.v_o = Signal::sinusoid(0.02, 2 * std::numbers::pi / 13.0);
+    c.params.adapt.k_eps2 = 0.8;
+    cases.emplace_back("fig8 + v_o^d, k_p1 != k_p2, rotated frames", c);
+  }
+  {
+    Config c = scenario("fig5");  // adaptive law off: eps grows at (1 - d_hat/d) phi_dot^d
+    c.integrator.horizon = 10.0;
+    cases.emplace_back("fig5 (adaptive law off)", c);
+  }
+  for (const auto& [name, cfg] : cases) {
+    IntegratorOptions tight = cfg.integrator;
+    tight.rtol /= 100;
+    tight.atol /= 100;
+    const auto full = run_samples(FullModel(cfg.params), cfg.initial, cfg.integrator, Backend::cvode);
+    const auto full_ref = run_samples(FullModel(cfg.params), cfg.initial, tight, Backend::cvode);
+    const auto red = run_reduced(ReducedModel(cfg.params), cfg.initial, cfg.integrator);
+    const auto red_ref = run_reduced(ReducedModel(cfg.params), cfg.initial, tight);
+    const double err_full = max_diff(full, full_ref), err_red = max_diff(red, red_ref);
+    const double diff = max_diff(full, red);
+    // each run carries its own global error (estimated against rtol/100), x2 for the
+    // sampling of the maximum, floor at one local tolerance
+    const double tol = 2 * (err_full + err_red) + cfg.integrator.rtol + cfg.integrator.atol;
+    EXPECT_LE(diff, tol) << name;
+    EXPECT_LE(max_diff(full_ref, red_ref), tol) << name;
+    std::printf("[ end_effector ] reduced vs full, %s: max diff %.3g (global errors %.3g, %.3g)\n", name, diff,
+                err_full, err_red);
+  }
+}
+
 /// Central differences of model.rhs with step h_j = sqrt(eps) max(1, |x_j|), compared
 /// with the autodiff Jacobian. Tolerance per entry: the truncation error, estimated
 /// by Richardson from the step 2h (D(h) - J = (D(2h) - D(h)) / 3 to leading order),
@@ -188,6 +239,15 @@ TEST(EndEffector, RigidConstraintDriftBoundedByIntegratorTolerance) {
     const double per_step = 2 * std::sqrt(double(FullModel::dim)) * (cfg.integrator.rtol * p_max + cfg.integrator.atol);
     const double bound = static_cast<double>(res.stats.steps) * per_step;
     EXPECT_LE(drift, bound) << to_string(b);
+    // convergence: the drift is integrator error, so it shrinks with the tolerances
+    IntegratorOptions tight = cfg.integrator;
+    tight.rtol /= 100;
+    tight.atol /= 100;
+    double drift_tight = 0;
+    for (const auto& x : run_samples(m, cfg.initial, tight, b)) drift_tight = std::max(drift_tight, std::abs(x.length - cfg.params.plant.d));
+    // a method whose global error is ~ C tol^q with q >= 1/2 shrinks >= 10x for tol / 100
+    EXPECT_LE(drift_tight, drift / 10) << to_string(b);
+    std::printf("[ end_effector ] %s: drift at rtol/100 = %.3g m\n", to_string(b), drift_tight);
     std::printf("[ end_effector ] %s: drift max | |p2 - p1| - d | = %.3g m over %ld steps (bound %.3g m)\n",
                 to_string(b), drift, res.stats.steps, bound);
   }

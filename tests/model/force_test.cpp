@@ -95,6 +95,31 @@ TEST(Force, SettlesAtMinusFdAtEquilibrium) {
   EXPECT_NEAR(ft.df2, 0.0, 8 * machine_eps * 5.0);
 }
 
+// Excitation condition (45): for f^d = 0 the force numerator is
+//   (sin eps2 - sin eps1) v_o + (sin eps1 + sin eps2) v_w
+//   = -2 cos((eps1 + eps2)/2) cos((eps1 - eps2)/2) [tan((eps1 - eps2)/2) v_o - tan((eps1 + eps2)/2) v_w],
+// so f D = -2 cos(..) cos(..) excitation_residual, and f = 0 exactly where (45) fails.
+TEST(Force, ExcitationResidualIsTheZeroForceCondition) {
+  std::mt19937_64 rng(0x5eed0004);
+  for (int n = 0; n < 2000; ++n) {
+    const auto c = random_case(rng, true);
+    const auto e = c.errors();
+    const auto ft = force_terms(e, c.params.force);
+    const double cp = std::cos(0.5 * (e.eps1 + e.eps2)), cm = std::cos(0.5 * (e.eps1 - e.eps2));
+    const double r = excitation_residual(e.eps1, e.eps2, e.v_o, e.v_omega_hat);
+    // sum of |terms| of the numerator, rounded in ~10 flops on each side; the tan form
+    // adds |tan| |v| terms of the same size divided by cos cos <= 1
+    const double tol = 32 * machine_eps * (2 * std::abs(e.v_o) + 2 * std::abs(e.v_omega_hat)) / (cp * cm);
+    ASSERT_NEAR(ft.f * ft.D, -2 * cp * cm * r, tol) << "case " << n;
+  }
+  // a non-trivial zero: eps = (20, -5) deg and v_w chosen from (45): biased estimates, no force
+  const double e1 = rad(20.0), e2 = rad(-5.0), v_o = 0.05;
+  const double v_w = std::tan(0.5 * (e1 - e2)) * v_o / std::tan(0.5 * (e1 + e2));
+  EXPECT_NEAR(excitation_residual(e1, e2, v_o, v_w), 0.0, 8 * machine_eps * v_o);
+  const double f = force_terms(Errors<double>{e1, e2, v_w, v_o}, ForceControl{0.001, 0.002, 0.0}).f;
+  EXPECT_NEAR(f, 0.0, 32 * machine_eps * (v_o + v_w) / (0.003 * std::pow(std::cos(e1), 2)));
+}
+
 // Printed (24) drops the f^d term: printed - derived = f^d (k_p1 cos eps1 + k_p2 cos eps2) / D.
 TEST(Force, PrintedVariantDiffersByTheFdTerm) {
   std::mt19937_64 rng(0x5eed0003);
