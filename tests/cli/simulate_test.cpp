@@ -1,0 +1,173 @@
+// The built `comanip` program: exit codes, one-line errors, and no files left
+// behind on bad input. Each test runs in a fresh temporary directory.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+struct Outcome {
+  int status = -1;
+  std::string out, err;
+  std::vector<std::string> err_lines() const {
+    std::vector<std::string> v;
+    std::istringstream s(err);
+    for (std::string l; std::getline(s, l);) v.push_back(l);
+    return v;
+  }
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  fs::path dir;
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "comanip-cli-XXXXXX").string();
+    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
+    dir = tmpl;
+  }
+  void TearDown() override { fs::remove_all(dir); }
+
+  /// Runs `comanip ARGS` in dir; stdout/stderr go to files outside the listing checks.
+  Outcome run(const std::string& args) {
+    const fs::path o = dir.string() + ".stdout", e = dir.string() + ".stderr";
+    const std::string cmd = "cd '" + dir.string() + "' && '" COMANIP_BINARY "' " + args + " >'" + o.string() +
+                            "' 2>'" + e.string() + "'";
+    const int w = std::system(cmd.c_str());
+    Outcome r;
+    r.status = WIFEXITED(w) ? WEXITSTATUS(w) : -1;
+    r.out = slurp(o);
+    r.err = slurp(e);
+    fs::remove(o);
+    fs::remove(e);
+    return r;
+  }
+  void write(const std::string& name, const std::string& text) { std::ofstream(dir / name) << text; }
+  std::vector<std::string> listing() const {
+    std::vector<std::string> v;
+    for (const auto& e : fs::directory_iterator(dir)) v.push_back(e.path().filename().string());
+    std::sort(v.begin(), v.end());
+    return v;
+  }
+
+  /// Bad input: exit 2, exactly one line on stderr containing `needle`, no new files.
+  void expect_bad_input(const std::string& args, const std::string& needle) {
+    const auto before = listing();
+    const Outcome r = run(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
+    const auto lines = r.err_lines();
+    EXPECT_EQ(lines.size(), 1u) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": stderr does not name '" << needle << "':\n" << r.err;
+    EXPECT_EQ(listing(), before) << args << ": left a file behind";
+  }
+};
+
+TEST_F(Cli, SimulateFig8WritesTheCsv) {
+  const Outcome r = run("simulate --scenario fig8 --out X.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(listing(), std::vector<std::string>{"X.csv"});
+  const std::string csv = slurp(dir / "X.csv");
+  std::istringstream s(csv);
+  std::string line, header;
+  std::size_t rows = 0;
+  bool saw_status = false;
+  while (std::getline(s, line)) {
+    if (line.rfind("# ", 0) == 0) {
+      saw_status = saw_status || line == "# status: completed";
+      EXPECT_TRUE(header.empty()) << "metadata after the header: " << line;
+      continue;
+    }
+    if (header.empty()) header = line;
+    else ++rows;
+  }
+  EXPECT_TRUE(saw_status);
+  EXPECT_EQ(header.rfind("t,eps1,eps2,d_hat,", 0), 0u) << header;
+  for (const char* col : {",f,", ",V,"}) EXPECT_NE(header.find(col), std::string::npos) << col << " in " << header;
+  EXPECT_EQ(rows, 2401u);  // fig8: horizon 120 s / dt_out 0.05 s + the initial row
+}
+
+TEST_F(Cli, ListAndHelp) {
+  const Outcome l = run("simulate --list");
+  EXPECT_EQ(l.status, 0) << l.err;
+  for (const char* n : {"fig5:", "fig7:", "fig8:", "fig9:"}) EXPECT_NE(l.out.find(n), std::string::npos) << n;
+  EXPECT_TRUE(listing().empty());
+  for (const char* args : {"--help", "simulate --help"}) {
+    const Outcome h = run(args);
+    EXPECT_EQ(h.status, 0) << args;
+    EXPECT_NE(h.out.find("simulate"), std::string::npos) << args;
+  }
+  EXPECT_TRUE(listing().empty());
+}
+
+TEST_F(Cli, BadCommandLine) {
+  expect_bad_input("frobnicate", "frobnicate");
+  expect_bad_input("simulate --frobnicate --out X.csv", "--frobnicate");
+  expect_bad_input("simulate --scenario fig6 --out X.csv", "fig6");
+  expect_bad_input("simulate --model rigid --out X.csv", "rigid");
+  expect_bad_input("simulate --integrator euler --out X.csv", "euler");
+  expect_bad_input("simulate --out /nonexistent-dir/x.csv", "/nonexistent-dir/x.csv");
+}
+
+TEST_F(Cli, BadConfigValues) {
+  expect_bad_input("simulate --set plant.dd=1 --out X.csv", "plant.dd");
+  expect_bad_input("simulate --set plant.d=nan --out X.csv", "plant.d");
+  expect_bad_input("simulate --set plant.d=abc --out X.csv", "plant.d");
+  for (const char* kv : {"plant.d=0", "initial.d_hat=-1", "force.k_p1=0", "adapt.k_delta=-1", "integrator.rtol=0",
+                         "integrator.horizon=0", "integrator.dt_out=0"}) {
+    const std::string s(kv);
+    expect_bad_input("simulate --set " + s + " --out X.csv", s.substr(0, s.find('=')));
+  }
+}
+
+TEST_F(Cli, BadConfigFiles) {
+  write("unknown.toml", "[plant]\ndd = 1\n");
+  expect_bad_input("simulate --config unknown.toml --out X.csv", "plant.dd");
+  write("malformed.toml", "[plant\nd = 1\n");
+  expect_bad_input("simulate --config malformed.toml --out X.csv", "malformed.toml");
+  write("range.toml", "[force]\nk_p1 = 0\n");
+  expect_bad_input("simulate --config range.toml --out X.csv", "force.k_p1");
+  expect_bad_input("simulate --config missing.toml --out X.csv", "missing.toml");
+}
+
+TEST_F(Cli, SetAndTomlGiveByteIdenticalCsvs) {
+  write("c.toml", "[force]\nk_p1 = 0.002\n[integrator]\nhorizon = 5\n");
+  ASSERT_EQ(run("simulate --scenario fig9 --set force.k_p1=0.002 --set integrator.horizon=5 --out a.csv").status, 0);
+  ASSERT_EQ(run("simulate --scenario fig9 --config c.toml --out b.csv").status, 0);
+  ASSERT_EQ(run("simulate --scenario fig9 --config c.toml --out c.csv").status, 0);
+  const std::string a = slurp(dir / "a.csv");
+  EXPECT_NE(a.find("# force.k_p1: 0.002\n"), std::string::npos);
+  EXPECT_NE(a.find("# integrator.horizon: 5\n"), std::string::npos);
+  EXPECT_EQ(a, slurp(dir / "b.csv"));
+  EXPECT_EQ(slurp(dir / "b.csv"), slurp(dir / "c.csv"));  // two identical runs
+}
+
+TEST_F(Cli, NumericalFailureExitsOne) {
+  const Outcome r = run("simulate --scenario fig8 --set integrator.max_steps=5 --out X.csv");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(slurp(dir / "X.csv").find("# status: step_limit"), std::string::npos);
+}
+
+TEST_F(Cli, SingularSetIsDataNotFailure) {
+  const Outcome r =
+      run("simulate --scenario fig5 --set initial.d_hat=0.6 --set integrator.horizon=60 --out X.csv");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(slurp(dir / "X.csv").find("# status: singular_set"), std::string::npos);
+}
+
+}  // namespace
