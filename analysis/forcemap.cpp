@@ -201,7 +201,8 @@ int run_forcemap(const ForcemapOptions& o) {
         const double e1 = s.eps1.at(i), e2 = s.eps2.at(j);
         const auto g = optimal_split(e1, e2, s.v_o, s.v_omega_hat, s.f_d, K, k_min);
         interior += g.interior;
-        if (std::abs(e1) != std::abs(e2) && std::abs(g.k_p1 - g.k_p2) > 1e-12 * K) {
+        if (std::abs(std::abs(e1) - std::abs(e2)) > 1e-9 && std::abs(g.k_p1 - g.k_p2) > 1e-12 * K &&
+            std::abs(g.deviation_equal) > 1e-9) {  // ties: e_f ~ 0 for every split
           ++decided;
           const bool arm1_worse = std::abs(e1) > std::abs(e2);
           to_worse += (g.k_p1 > g.k_p2) == arm1_worse;
@@ -212,7 +213,7 @@ int run_forcemap(const ForcemapOptions& o) {
     w.flush();
   }
   fmt::print("gain split (K = {}, k_min = {}): optimum interior (e_f = 0) at {} of {} points; where |eps1| != |eps2| "
-             "the larger gain goes to the worse-estimate arm at {} of {} points\n",
+             "the larger gain goes to the worse-estimate arm at {} of {} points (ties |e_f| < 1e-9 N and |eps1| = |eps2| excluded)\n",
              K, k_min, interior, s.eps1.n * s.eps2.n, to_worse, decided);
   map_file.commit();
   zs_file.commit();

@@ -1,7 +1,7 @@
 // Force map throughput: compute_forcemap_into (sin/cos per axis value, one division
 // per point) against the naive per-point loop calling force_terms (four sin/cos per
 // point), on the same 1000 x 1000 x 3 grid in the same run.
-//   build-fmap/bench/forcemap_bench --benchmark_min_time=1s   (ratio = naive / fast)
+//   build-fmap/bench/forcemap_bench --benchmark_min_time=1   (ratio = naive / fast)
 #include <benchmark/benchmark.h>
 
 #include <vector>
