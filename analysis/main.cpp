@@ -10,6 +10,7 @@
 
 namespace comanip::cli {
 std::function<int()> add_simulate(CLI::App& app);
+std::function<int()> add_roa(CLI::App& app);
 std::function<int()> add_reproduce(CLI::App& app);
 std::function<int()> add_forcemap(CLI::App& app);
 }
@@ -21,8 +22,18 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::map<std::string, std::function<int()>> actions;
   actions["simulate"] = add_simulate(app);
+  actions["roa"] = add_roa(app);
   actions["reproduce"] = add_reproduce(app);
   actions["forcemap"] = add_forcemap(app);
+  if (argc > 1 && argv[1][0] != '-' && !actions.contains(argv[1])) {
+    std::string known;
+    for (const auto& [n, a] : actions) {
+      if (!known.empty()) known += ", ";
+      known += n;
+    }
+    fmt::print(stderr, "comanip: error: unknown subcommand '{}' (known: {})\n", argv[1], known);
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -7,4 +7,4 @@ target_link_libraries(comanip
   PUBLIC Eigen3::Eigen Boost::headers fmt::fmt
          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunnonlinsolfixedpoint_shared
-  PRIVATE tomlplusplus::tomlplusplus comanip_warnings)
+  PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_warnings)

@@ -38,6 +38,7 @@ const char* to_string(Status s) {
     case Status::solver_failure: return "solver_failure";
     case Status::non_finite: return "non_finite";
     case Status::step_limit: return "step_limit";
+    case Status::target_reached: return "target_reached";
   }
   return "?";
 }

@@ -17,6 +17,17 @@
 
 namespace comanip {
 
+/// What a set of fired events means: Model::event_status if the model has one,
+/// else singular_set or domain_exit by Model::singular.
+template <class Model>
+Status event_status(const std::array<bool, Model::n_events>& fired) {
+  if constexpr (requires { Model::event_status(fired); }) {
+    return Model::event_status(fired);
+  } else {
+    return Model::singular(fired) ? Status::singular_set : Status::domain_exit;
+  }
+}
+
 /// Runs model from (0, x0) with a reusable stepper (CvodeStepper or OdeintStepper).
 template <class Model, class Stepper, class Observer>
 RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename Model::State& x0,
@@ -66,7 +77,7 @@ RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename M
       res.t_end = t;
       res.x_end = x;
       if (a.kind == Advance<Model>::event) {
-        res.status = Model::singular(a.fired) ? Status::singular_set : Status::domain_exit;
+        res.status = event_status<Model>(a.fired);
         std::string names;
         for (int i = 0; i < Model::n_events; ++i)
           if (a.fired[i]) names += (names.empty() ? "" : ",") + std::string(Model::event_names[i]);

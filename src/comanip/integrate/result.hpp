@@ -12,6 +12,7 @@ enum class Status {
   solver_failure,  ///< the solver gave up; message holds SUNDIALS' flag name
   non_finite,      ///< the right-hand side or state became NaN/Inf
   step_limit,      ///< IntegratorOptions::max_steps reached
+  target_reached,  ///< a terminal event the caller asked for (e.g. entering a certified set)
 };
 
 const char* to_string(Status s);

@@ -6,7 +6,8 @@
 //   template <class T> void rhs(double t, const Matrix<T, dim, 1>& x, Matrix<T, dim, 1>& dx) const;
 //   void events(double t, const State& x, std::array<double, n_events>& g) const;
 //   static constexpr std::array<const char*, n_events> event_names;
-//   static bool singular(const std::array<bool, n_events>& fired);
+//   static bool singular(const std::array<bool, n_events>& fired);   // or
+//   static Status event_status(const std::array<bool, n_events>& fired);
 //   std::array<double, K> breakpoints() const;   // times where rhs is discontinuous
 // and optionally static constexpr bool stiff = true (CVODE BDF + Jacobian).
 #include <Eigen/Core>

@@ -1,0 +1,241 @@
+// `comanip roa`: region-of-attraction sweep over (eps1(0), eps2(0), d_hat(0)).
+// Rows stream to OUT.partial in sample order (one fsync per chunk); the file is
+// renamed to OUT when the sweep is complete. --resume continues a partial file
+// written with the same settings, so a killed sweep loses and repeats nothing.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fmt/format.h>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+#include "comanip/analysis/roa.hpp"
+#include "comanip/io/csv.hpp"
+#include "comanip/model/geometry.hpp"
+#include "comanip/simulate.hpp"
+#include "comanip/version.hpp"
+#include "common.hpp"
+
+namespace comanip::cli {
+namespace {
+
+struct RoaOptions {
+  ConfigOptions config;
+  std::string sampler = "sobol", eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", grid = "21,21,21", out = "roa.csv";
+  long samples = 4096;
+  std::uint64_t seed = 1;
+  double tol_eps_deg = 0.5, tol_d = 0.02;
+  bool resume = false, no_stop = false;
+};
+
+Range parse_range(const std::string& name, const std::string& s, double scale) {
+  const auto colon = s.find(':');
+  if (colon == std::string::npos) throw std::invalid_argument(fmt::format("{} must be MIN:MAX, got '{}'", name, s));
+  ConfigValue lo, hi;
+  auto num = [&](const std::string& t) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != t.size()) throw std::invalid_argument(fmt::format("{} must be MIN:MAX numbers, got '{}'", name, s));
+    return v * scale;
+  };
+  return {num(s.substr(0, colon)), num(s.substr(colon + 1))};
+}
+
+std::array<long, 3> parse_grid(const std::string& s) {
+  std::array<long, 3> g{};
+  std::stringstream ss(s);
+  std::string part;
+  int i = 0;
+  while (std::getline(ss, part, ',')) {
+    if (i >= 3) break;
+    try {
+      std::size_t used = 0;
+      g[i] = std::stol(part, &used);
+      if (used != part.size()) throw std::invalid_argument("");
+    } catch (const std::exception&) {
+      throw std::invalid_argument(fmt::format("--grid must be N1,N2,N3, got '{}'", s));
+    }
+    ++i;
+  }
+  if (i != 3) throw std::invalid_argument(fmt::format("--grid must be N1,N2,N3, got '{}'", s));
+  return g;
+}
+
+std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cert) {
+  Metadata m{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "roa"},
+             {"scenario", c.scenario}, {"roa.sampler", to_string(spec.sampler)},
+             {"roa.samples", std::to_string(spec.size())}, {"roa.seed", std::to_string(spec.seed)},
+             {"roa.grid", fmt::format("{},{},{}", spec.grid[0], spec.grid[1], spec.grid[2])},
+             {"roa.eps1_deg", fmt::format("{}:{}", deg(spec.eps1.lo), deg(spec.eps1.hi))},
+             {"roa.eps2_deg", fmt::format("{}:{}", deg(spec.eps2.lo), deg(spec.eps2.hi))},
+             {"roa.d_hat", fmt::format("{}:{}", spec.d_hat.lo, spec.d_hat.hi)},
+             {"roa.tol_eps_deg", fmt::format("{}", deg(spec.tol_eps))}, {"roa.tol_d", fmt::format("{}", spec.tol_d)},
+             {"roa.stop_certified", spec.stop_certified ? "true" : "false"},
+             {"certified.level", fmt::format("{}", cert.level)}, {"certified.level_eps", fmt::format("{}", cert.level_eps)},
+             {"certified.level_delta", fmt::format("{}", cert.level_delta)},
+             {"certified.level_force", fmt::format("{}", cert.level_force)}};
+  for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
+  std::string s;
+  for (const auto& [k, v] : m) s += fmt::format("# {}: {}\n", k, v);
+  s += "index,eps1_deg,eps2_deg,d_hat,fate,t_end,t_converge,peak_df,peak_speed,in_43,in_certified\n";
+  return s;
+}
+
+std::string format_row(const RoaRow& r) {
+  return fmt::format("{},{:.12g},{:.12g},{:.12g},{},{:.9g},{:.9g},{:.9g},{:.9g},{},{}\n", r.index, deg(r.eps1),
+                     deg(r.eps2), r.d_hat, to_string(r.fate), r.t_end, r.t_converge, r.peak_df, r.peak_speed,
+                     int(r.in_43), int(r.in_certified));
+}
+
+/// Rows already complete in a partial file with the same header; truncates a torn last line.
+long resume_point(const std::string& partial, const std::string& head) {
+  std::ifstream in(partial, std::ios::binary);
+  if (!in) throw std::invalid_argument(fmt::format("--resume: no partial file '{}'", partial));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.compare(0, head.size(), head) != 0)
+    throw std::invalid_argument(fmt::format("--resume: '{}' was written with other settings", partial));
+  const std::size_t last_nl = text.rfind('\n');
+  const std::size_t keep = last_nl == std::string::npos ? 0 : last_nl + 1;
+  long rows = 0;
+  for (std::size_t i = head.size(); i < keep; ++i) rows += text[i] == '\n';
+  if (keep < text.size() && ::truncate(partial.c_str(), static_cast<off_t>(keep)) != 0)
+    throw std::runtime_error(fmt::format("cannot truncate '{}'", partial));
+  return rows;
+}
+
+std::string summary_markdown(const RoaSummary& s, const CertifiedSet& cert, const Config& c) {
+  auto pct = [](long a, long b) { return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0; };
+  std::string md = fmt::format("# Region of attraction: {} (d = {} m, k_delta = {})\n\n", c.scenario, c.params.plant.d,
+                               c.params.adapt.k_delta);
+  md += "| fate | count | share |\n|---|---|---|\n";
+  for (int f = 0; f < 6; ++f)
+    md += fmt::format("| {} | {} | {:.2f} % |\n", to_string(static_cast<Fate>(f)), s.by_fate[f], pct(s.by_fate[f], s.total));
+  md += fmt::format("\n- samples: {}; converged (incl. certified): {} ({:.2f} %)\n", s.total, s.converged, pct(s.converged, s.total));
+  md += fmt::format("- inside (43): {} ({:.2f} % of samples); (43) covers {:.2f} % of the converged samples\n", s.in_43,
+                    pct(s.in_43, s.total), pct(s.in_43_converged, s.converged));
+  md += fmt::format("- inside the certified set V_w < c* = {:.6g}: {} ({:.2f} % of samples, {:.2f} % of converged)\n",
+                    cert.level, s.in_certified, pct(s.in_certified, s.total), pct(s.in_certified_converged, s.converged));
+  md += fmt::format("- c* = min(pi^2/8 = {:.6g}, delta^2/(2 k_delta) = {:.6g}, min V_w on f = 0: {:.6g})\n",
+                    cert.level_eps, cert.level_delta, cert.level_force);
+  md += fmt::format("- counterexamples to (43) (inside (43), not converged): {}\n", s.in_43 - s.in_43_converged);
+  for (const auto& r : s.counterexamples)
+    md += fmt::format("  - #{}: eps = ({:.3f}, {:.3f}) deg, d_hat = {:.4f} m: {} at t = {:.4g} s ({})\n", r.index,
+                      deg(r.eps1), deg(r.eps2), r.d_hat, to_string(r.fate), r.t_end, r.reason);
+  return md;
+}
+
+int run_roa_cmd(const RoaOptions& o) {
+  const Config c = o.config.build();
+  RoaSpec spec;
+  spec.sampler = sampler_from_string(o.sampler.c_str());
+  spec.n = o.samples;
+  spec.grid = parse_grid(o.grid);
+  spec.seed = o.seed;
+  spec.eps1 = parse_range("--eps1-deg", o.eps1, std::numbers::pi / 180);
+  spec.eps2 = parse_range("--eps2-deg", o.eps2, std::numbers::pi / 180);
+  spec.d_hat = parse_range("--d-hat", o.d_hat, 1.0);
+  spec.tol_eps = rad(o.tol_eps_deg);
+  spec.tol_d = o.tol_d;
+  spec.stop_certified = !o.no_stop;
+  spec.validate();
+  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  const std::string head = header(c, spec, cert);
+  const std::string partial = o.out + ".partial";
+  long first = 0;
+  if (o.resume) {
+    first = resume_point(partial, head);
+  } else {
+    AtomicFile probe(partial);  // checks the directory is writable before any work
+  }
+  std::FILE* f = std::fopen(partial.c_str(), o.resume ? "ab" : "wb");
+  if (!f) throw std::invalid_argument(fmt::format("cannot write output file '{}'", partial));
+  if (!o.resume) std::fputs(head.c_str(), f);
+  // The summary covers all rows: re-read those a resumed run already has.
+  RoaSummary summary;
+  const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
+  if (first > 0) {
+    std::ifstream in(partial);
+    std::string line;
+    while (std::getline(in, line) && (line.empty() || line[0] == '#' || line[0] == 'i')) {
+    }
+    do {
+      std::stringstream ss(line);
+      std::string cell;
+      std::vector<std::string> cells;
+      while (std::getline(ss, cell, ',')) cells.push_back(cell);
+      if (cells.size() != 11) break;
+      RoaRow r;
+      r.index = std::stol(cells[0]);
+      r.eps1 = rad(std::stod(cells[1]));
+      r.eps2 = rad(std::stod(cells[2]));
+      r.d_hat = std::stod(cells[3]);
+      for (int k = 0; k < 6; ++k)
+        if (cells[4] == to_string(static_cast<Fate>(k))) r.fate = static_cast<Fate>(k);
+      r.t_end = std::stod(cells[5]);
+      r.in_43 = cells[9] == "1";
+      r.in_certified = cells[10] == "1";
+      summary.add(r);
+    } while (std::getline(in, line));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = t0;
+  const long total = spec.size();
+  fmt::print(stderr, "comanip roa: {} samples ({}), certified level c* = {:.6g}, starting at {}\n", total,
+             to_string(spec.sampler), cert.level, first);
+  run_roa(c.params, c.integrator, spec, first,
+          [&](const RoaRow& r) {
+            std::fputs(format_row(r).c_str(), f);
+            summary.add(r);
+          },
+          [&](long done, long all) {
+            std::fflush(f);
+            ::fsync(::fileno(f));
+            const auto now = std::chrono::steady_clock::now();
+            if (std::chrono::duration<double>(now - last).count() < 2.0 && done < all) return;
+            last = now;
+            const double el = std::chrono::duration<double>(now - t0).count();
+            const double rate = static_cast<double>(done - first) / std::max(el, 1e-9);
+            fmt::print(stderr, "comanip roa: {}/{} ({:.1f} %), {:.0f} trajectories/s, ETA {:.0f} s\n", done, all,
+                       100.0 * static_cast<double>(done) / static_cast<double>(all), rate,
+                       static_cast<double>(all - done) / std::max(rate, 1e-9));
+          });
+  const bool ok = std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(fmt::format("writing '{}' failed", partial));
+  AtomicFile md(o.out + ".summary.md");
+  md.write(summary_markdown(summary, cert, c));
+  md.commit();
+  if (std::rename(partial.c_str(), o.out.c_str()) != 0)
+    throw std::runtime_error(fmt::format("cannot rename '{}' to '{}'", partial, o.out));
+  fmt::print(stderr, "comanip roa: done: {} converged of {} -> {} and {}.summary.md\n", summary.converged,
+             summary.total, o.out, o.out);
+  return 0;
+}
+
+}  // namespace
+
+std::function<int()> add_roa(CLI::App& app) {
+  auto* sub = app.add_subcommand("roa", "region-of-attraction sweep over initial states");
+  auto o = std::make_shared<RoaOptions>();
+  o->config.add_to(*sub, "fig8");
+  sub->add_option("--sampler", o->sampler, "grid | sobol | lhs")->capture_default_str();
+  sub->add_option("--samples", o->samples, "sample count for sobol and lhs")->capture_default_str();
+  sub->add_option("--grid", o->grid, "grid sizes N1,N2,N3 (eps1, eps2, d_hat)")->capture_default_str();
+  sub->add_option("--seed", o->seed, "seed of the sobol shift and the lhs permutations")->capture_default_str();
+  sub->add_option("--eps1-deg", o->eps1, "eps1(0) range MIN:MAX [deg]")->capture_default_str();
+  sub->add_option("--eps2-deg", o->eps2, "eps2(0) range MIN:MAX [deg]")->capture_default_str();
+  sub->add_option("--d-hat", o->d_hat, "d_hat(0) range MIN:MAX [m]")->capture_default_str();
+  sub->add_option("--tol-eps-deg", o->tol_eps_deg, "convergence tolerance on |eps_i| [deg]")->capture_default_str();
+  sub->add_option("--tol-d", o->tol_d, "convergence tolerance on |d_hat - d| / d")->capture_default_str();
+  sub->add_flag("--no-stop-certified", o->no_stop, "integrate to the horizon even inside the certified set");
+  sub->add_flag("--resume", o->resume, "continue OUT.partial from an interrupted run with the same settings");
+  sub->add_option("--out", o->out, "output CSV")->capture_default_str();
+  return [o] { return run_roa_cmd(*o); };
+}
+
+}  // namespace comanip::cli

@@ -1,0 +1,296 @@
+#include "comanip/analysis/roa.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+#include <nlopt.hpp>
+#include <numbers>
+#include <omp.h>
+#include <stdexcept>
+
+#include "comanip/integrate/integrate.hpp"
+#include "comanip/model/lyapunov.hpp"
+#include "comanip/model/reduced.hpp"
+
+namespace comanip {
+namespace {
+
+constexpr double half_pi = std::numbers::pi / 2;
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+/// The reduced model with one more, terminal event: entering {V_w < c*}.
+struct RoaModel : ReducedModel {
+  static constexpr int n_events = 5;
+  static constexpr std::array<const char*, n_events> event_names{"cos_eps1_zero", "cos_eps2_zero", "delta_hat_zero",
+                                                                  "force_zero", "certified_set"};
+  double level = -1;  ///< c*; negative: no certified event
+
+  RoaModel(const ModelParams& p, double c) : ReducedModel(p), level(c) {}
+
+  void events(double t, const State& x, std::array<double, n_events>& g) const {
+    std::array<double, ReducedModel::n_events> base{};
+    ReducedModel::events(t, x, base);
+    std::copy(base.begin(), base.end(), g.begin());
+    g[4] = level > 0 && p.adapt.active(t)
+               ? lyapunov(x[eps1], x[eps2], x[delta_hat], 1.0 / p.plant.d, p.adapt.k_delta) - level
+               : 1.0;
+  }
+  static Status event_status(const std::array<bool, n_events>& fired) {
+    if (fired[4]) return Status::target_reached;
+    const std::array<bool, 4> base{fired[0], fired[1], fired[2], fired[3]};
+    return ClosedLoopEvents::singular(base) ? Status::singular_set : Status::domain_exit;
+  }
+};
+
+/// Range of a signal over [t0, t1], by dense sampling (exact for constant and step).
+Range signal_range(const Signal& s, double t0, double t1) {
+  Range r{s(t0), s(t0)};
+  const int n = 20000;
+  for (int i = 1; i <= n; ++i) {
+    const double v = s(t0 + (t1 - t0) * i / n);
+    r.lo = std::min(r.lo, v);
+    r.hi = std::max(r.hi, v);
+  }
+  if (s.kind == Signal::Kind::sinusoid && s.omega * (t1 - t0) >= 2 * std::numbers::pi) {
+    r.lo = s.value - std::abs(s.amplitude);
+    r.hi = s.value + std::abs(s.amplitude);
+  }
+  return r;
+}
+
+/// delta_hat on the f = 0 set for given (eps1, eps2, v_o, phi_dot): solves
+/// (s2 - s1) v_o + (s1 + s2) phi_dot / (2 delta_hat) = f^d (k_p1 c1 + k_p2 c2); NaN if none > 0.
+double delta_hat_on_zero_force(double s1, double c1, double s2, double c2, double v_o, double w, const ForceControl& fc) {
+  const double rhs = fc.f_d * (fc.k_p1 * c1 + fc.k_p2 * c2) - (s2 - s1) * v_o;
+  const double num = 0.5 * (s1 + s2) * w;
+  if (rhs == 0 || num == 0) return nan;
+  const double dh = num / rhs;
+  return dh > 0 ? dh : nan;
+}
+
+double delta_hat_on_zero_force(double e1, double e2, double v_o, double w, const ForceControl& fc) {
+  return delta_hat_on_zero_force(std::sin(e1), std::cos(e1), std::sin(e2), std::cos(e2), v_o, w, fc);
+}
+
+}  // namespace
+
+const char* to_string(Fate f) {
+  switch (f) {
+    case Fate::converged: return "converged";
+    case Fate::certified: return "certified";
+    case Fate::singular: return "singular";
+    case Fate::domain_exit: return "domain_exit";
+    case Fate::failure: return "failure";
+    case Fate::undecided: return "undecided";
+  }
+  return "?";
+}
+
+long RoaSpec::size() const { return sampler == Sampler::grid ? grid[0] * grid[1] * grid[2] : n; }
+
+void RoaSpec::validate() const {
+  auto range = [](const char* name, const Range& r) {
+    if (!std::isfinite(r.lo) || !std::isfinite(r.hi))
+      throw std::invalid_argument(fmt::format("{} range must be finite, got [{}, {}]", name, r.lo, r.hi));
+    if (r.lo > r.hi) throw std::invalid_argument(fmt::format("{} range is reversed: [{}, {}]", name, r.lo, r.hi));
+  };
+  range("roa.eps1", eps1);
+  range("roa.eps2", eps2);
+  range("roa.d_hat", d_hat);
+  if (d_hat.lo <= 0) throw std::invalid_argument(fmt::format("roa.d_hat range must be > 0, got [{}, {}]", d_hat.lo, d_hat.hi));
+  if (sampler == Sampler::grid) {
+    for (long g : grid)
+      if (g <= 0 || g > 100000) throw std::invalid_argument(fmt::format("roa.grid sizes must be in 1..100000, got {}", g));
+  } else if (n <= 0 || n > (1L << 40)) {
+    throw std::invalid_argument(fmt::format("roa.samples must be in 1..2^40, got {}", n));
+  }
+  if (!(tol_eps > 0) || !std::isfinite(tol_eps))
+    throw std::invalid_argument(fmt::format("roa.tol_eps must be finite and > 0, got {}", tol_eps));
+  if (!(tol_d > 0) || !std::isfinite(tol_d))
+    throw std::invalid_argument(fmt::format("roa.tol_d must be finite and > 0, got {}", tol_d));
+}
+
+bool condition_43(double eps1, double eps2, double delta_hat, double delta) {
+  const double e = delta_hat - delta;
+  return eps1 * eps1 + eps2 * eps2 + e * e < half_pi * half_pi;
+}
+
+bool CertifiedSet::contains(double eps1, double eps2, double delta_hat, const ModelParams& p) const {
+  return lyapunov(eps1, eps2, delta_hat, 1.0 / p.plant.d, p.adapt.k_delta) < level;
+}
+
+CertifiedSet certified_set(const ModelParams& p, double horizon) {
+  CertifiedSet c;
+  const double delta = 1.0 / p.plant.d, kd = p.adapt.k_delta;
+  c.level_eps = half_pi * half_pi / 2;
+  c.level_delta = delta * delta / (2 * kd);
+  c.level_force = std::numeric_limits<double>::infinity();
+  const double t0 = std::max(0.0, p.adapt.t_on), t1 = std::min(horizon, p.adapt.t_off);
+  const Range vo = signal_range(p.motion.v_o, t0, t1), w = signal_range(p.motion.phi_dot, t0, t1);
+  auto vw = [&](double e1, double e2, double dh) { return lyapunov(e1, e2, dh, delta, kd); };
+  // Coarse grid over (eps1, eps2) x (v_o, phi_dot) values; delta_hat from the closed form.
+  const int ne = 401, nm = 9;
+  std::vector<double> es(ne), sn(ne), cs(ne);
+  for (int i = 0; i < ne; ++i) {
+    es[i] = -half_pi + std::numbers::pi * (i + 0.5) / ne;
+    sn[i] = std::sin(es[i]);
+    cs[i] = std::cos(es[i]);
+  }
+  struct Best { double v, e1, e2, vo, w; } best{std::numeric_limits<double>::infinity(), 0, 0, 0, 0};
+  for (int a = 0; a < nm; ++a) {
+    const double v_o = nm == 1 ? vo.lo : vo.lo + (vo.hi - vo.lo) * a / (nm - 1);
+    for (int b = 0; b < nm; ++b) {
+      const double wv = w.lo + (w.hi - w.lo) * b / (nm - 1);
+      for (int i = 0; i < ne; ++i) {
+        for (int j = 0; j < ne; ++j) {
+          const double dh = delta_hat_on_zero_force(sn[i], cs[i], sn[j], cs[j], v_o, wv, p.force);
+          if (std::isnan(dh)) continue;
+          const double v = vw(es[i], es[j], dh);
+          if (v < best.v) best = {v, es[i], es[j], v_o, wv};
+        }
+      }
+    }
+  }
+  if (std::isfinite(best.v)) {
+    // Local refinement over (eps1, eps2, v_o, phi_dot) within their bounds.
+    nlopt::opt opt(nlopt::LN_BOBYQA, 4);
+    opt.set_lower_bounds({-half_pi, -half_pi, vo.lo, w.lo});
+    opt.set_upper_bounds({half_pi, half_pi, vo.hi, w.hi});
+    auto f = [](const std::vector<double>& x, std::vector<double>&, void* data) {
+      const auto* ctx = static_cast<std::pair<const ModelParams*, double>*>(data);
+      const ModelParams& pp = *ctx->first;
+      const double dh = delta_hat_on_zero_force(x[0], x[1], x[2], x[3], pp.force);
+      if (std::isnan(dh)) return 1e6;
+      return lyapunov(x[0], x[1], dh, 1.0 / pp.plant.d, pp.adapt.k_delta);
+    };
+    std::pair<const ModelParams*, double> ctx{&p, 0.0};
+    opt.set_min_objective(f, &ctx);
+    opt.set_xtol_rel(1e-10);
+    opt.set_maxeval(2000);
+    std::vector<double> x{best.e1, best.e2, best.vo, best.w};
+    double v = best.v;
+    try {
+      opt.optimize(x, v);
+    } catch (const std::exception&) {
+      v = best.v;  // keep the grid minimum: refinement only ever lowers it
+      x = {best.e1, best.e2, best.vo, best.w};
+    }
+    if (v > best.v) {
+      v = best.v;
+      x = {best.e1, best.e2, best.vo, best.w};
+    }
+    c.level_force = v;
+    c.witness = {x[0], x[1], delta_hat_on_zero_force(x[0], x[1], x[2], x[3], p.force)};
+  }
+  const double margin = 1e-3;  // relative: the force bound is a numerical minimum
+  c.level = (1 - margin) * std::min({c.level_eps, c.level_delta, c.level_force});
+  if (!p.adapt.enabled || std::isfinite(p.adapt.t_off)) c.level = 0;  // V_w decreases only while adapting
+  return c;
+}
+
+struct RoaClassifier::Impl {
+  ModelParams p;
+  IntegratorOptions opt;
+  RoaSpec spec;
+  CertifiedSet cert;
+  RoaModel model;
+  CvodeStepper<RoaModel> stepper;
+  Impl(const ModelParams& pp, const IntegratorOptions& o, const RoaSpec& s, const CertifiedSet& c)
+      : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0), stepper(o) {}
+};
+
+RoaClassifier::RoaClassifier(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec,
+                             const CertifiedSet& cert)
+    : impl_(new Impl(p, opt, spec, cert)) {}
+RoaClassifier::~RoaClassifier() { delete impl_; }
+
+RoaRow RoaClassifier::classify(long index, double eps1, double eps2, double d_hat) {
+  Impl& m = *impl_;
+  const double delta = 1.0 / m.p.plant.d;
+  RoaRow row;
+  row.index = index;
+  row.eps1 = eps1;
+  row.eps2 = eps2;
+  row.d_hat = d_hat;
+  row.in_43 = condition_43(eps1, eps2, 1.0 / d_hat, delta);
+  row.in_certified = m.cert.contains(eps1, eps2, 1.0 / d_hat, m.p);
+  row.t_converge = nan;
+  if (row.in_certified && m.spec.stop_certified && m.p.adapt.active(0.0)) {
+    row.fate = Fate::certified;
+    return row;
+  }
+  double last_out = 0;  // last sample time outside the tolerances
+  bool inside = false;
+  auto observe = [&](double t, const ReducedModel::State& x) {
+    const auto e = m.model.errors(t, x);
+    const auto ft = force_terms(e, m.p.force);
+    row.peak_df = std::max({row.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
+    const double s1 = std::hypot(e.v_o - e.v_omega_hat, m.p.force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
+    const double s2 = std::hypot(e.v_o + e.v_omega_hat, m.p.force.k_p2 * ft.df2);
+    row.peak_speed = std::max({row.peak_speed, s1, s2});
+    inside = std::abs(x[0]) <= m.spec.tol_eps && std::abs(x[1]) <= m.spec.tol_eps &&
+             std::abs(1.0 / x[2] - m.p.plant.d) <= m.spec.tol_d * m.p.plant.d;
+    if (!inside) last_out = t;
+  };
+  const auto r = run(static_cast<const RoaModel&>(m.model), m.stepper,
+                     ReducedModel::initial_state({eps1, eps2, d_hat, 0.0}), m.opt, observe);
+  row.t_end = r.t_end;
+  switch (r.status) {
+    case Status::completed:
+      row.fate = inside ? Fate::converged : Fate::undecided;
+      if (inside) row.t_converge = last_out;
+      break;
+    case Status::target_reached: row.fate = Fate::certified; break;
+    case Status::singular_set: row.fate = Fate::singular; break;
+    case Status::domain_exit: row.fate = Fate::domain_exit; break;
+    default: row.fate = Fate::failure; break;
+  }
+  if (row.fate != Fate::converged && row.fate != Fate::certified) row.reason = r.message;
+  return row;
+}
+
+void RoaSummary::add(const RoaRow& r) {
+  ++total;
+  ++by_fate[static_cast<int>(r.fate)];
+  const bool ok = r.fate == Fate::converged || r.fate == Fate::certified;
+  converged += ok;
+  in_43 += r.in_43;
+  in_43_converged += r.in_43 && ok;
+  in_certified += r.in_certified;
+  in_certified_converged += r.in_certified && ok;
+  if (r.in_43 && !ok && counterexamples.size() < 100) counterexamples.push_back(r);
+}
+
+std::array<double, 3> roa_point(const RoaSpec& spec, const SamplePoints& pts, long i) {
+  const auto u = pts(i);
+  auto lerp = [](const Range& r, double v) { return r.lo + (r.hi - r.lo) * v; };
+  return {lerp(spec.eps1, u[0]), lerp(spec.eps2, u[1]), lerp(spec.d_hat, u[2])};
+}
+
+void run_roa(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long first,
+             const std::function<void(const RoaRow&)>& emit, const std::function<void(long, long)>& progress) {
+  spec.validate();
+  p.validate();
+  opt.validate();
+  const CertifiedSet cert = certified_set(p, opt.horizon);
+  const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
+  const long total = pts.size();
+  const int threads = std::max(1, omp_get_max_threads());
+  std::vector<std::unique_ptr<RoaClassifier>> workers;
+  for (int i = 0; i < threads; ++i) workers.push_back(std::make_unique<RoaClassifier>(p, opt, spec, cert));
+  const long chunk = 1024;
+  std::vector<RoaRow> rows(static_cast<std::size_t>(chunk));
+  for (long start = first; start < total; start += chunk) {
+    const long n = std::min(chunk, total - start);
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
+    for (long k = 0; k < n; ++k) {
+      const auto x = roa_point(spec, pts, start + k);
+      rows[static_cast<std::size_t>(k)] = workers[static_cast<std::size_t>(omp_get_thread_num())]->classify(start + k, x[0], x[1], x[2]);
+    }
+    for (long k = 0; k < n; ++k) emit(rows[static_cast<std::size_t>(k)]);
+    if (progress) progress(start + n, total);
+  }
+}
+
+}  // namespace comanip

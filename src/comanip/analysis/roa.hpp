@@ -1,0 +1,120 @@
+#pragma once
+// Region of attraction of the reduced closed loop (39) over initial states
+// (eps1(0), eps2(0), d_hat(0)).
+//
+// Each trajectory is classified as
+//   converged   |eps_i| <= tol_eps and |d_hat - d| <= tol_d d from some time on to the horizon;
+//   certified   it entered the certified set {V_w < c*} (stopped there: its fate is known);
+//   singular    it reached a singular set (D = 0, delta_hat = 0, f = 0 while adapting);
+//   domain_exit one |eps_i| reached pi/2, where (44) mis-reads eps_i;
+//   failure     solver failure, non-finite state or step limit;
+//   undecided   none of the above by the horizon.
+//
+// Certified set. V_w = (eps1^2 + eps2^2 + (delta_hat - delta)^2 / k_delta) / 2 has
+// V_w_dot = -k_eps1 eps1^2 - k_eps2 eps2^2 <= 0 along (39) for every k_delta > 0,
+// so a sublevel set {V_w < c} that contains no point of any singular set or of
+// the validity boundary is invariant, the right-hand side stays bounded in it,
+// and Barbalat's lemma gives eps -> 0 (and delta_hat -> delta under persistent
+// excitation, phi_dot^d != 0). c* is the smallest V_w over
+//   |eps_i| = pi/2                       -> pi^2 / 8
+//   delta_hat = 0                        -> delta^2 / (2 k_delta)
+//   f(eps, delta_hat, v_o, phi_dot) = 0  for (v_o, phi_dot) in the range the
+//                                          desired motion takes while adapting,
+// the last computed on a grid over (eps1, eps2, v_o, phi_dot) with delta_hat in
+// closed form and refined by NLopt (BOBYQA); c* is then reduced by a relative
+// safety margin. Numerically computed, not interval-verified.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "comanip/analysis/sampling.hpp"
+#include "comanip/integrate/options.hpp"
+#include "comanip/model/parameters.hpp"
+
+namespace comanip {
+
+struct Range {
+  double lo = 0, hi = 0;
+};
+
+struct RoaSpec {
+  Sampler sampler = Sampler::sobol;
+  std::array<long, 3> grid{21, 21, 21};  ///< grid sampler: points per axis
+  long n = 4096;                         ///< sobol / lhs: sample count
+  std::uint64_t seed = 1;
+  Range eps1{-1.4, 1.4};     ///< eps1(0) [rad]
+  Range eps2{-1.4, 1.4};     ///< eps2(0) [rad]
+  Range d_hat{0.1, 2.0};     ///< d_hat(0) [m]
+  double tol_eps = 0.01;     ///< convergence tolerance on |eps_i| [rad]
+  double tol_d = 0.02;       ///< convergence tolerance on |d_hat - d| / d
+  bool stop_certified = true;  ///< stop a trajectory once it enters the certified set
+  long size() const;
+  void validate() const;     ///< throws std::invalid_argument naming the field
+};
+
+enum class Fate { converged, certified, singular, domain_exit, failure, undecided };
+const char* to_string(Fate f);
+
+struct RoaRow {
+  long index = 0;
+  double eps1 = 0, eps2 = 0, d_hat = 0;  ///< initial state [rad, rad, m]
+  Fate fate = Fate::undecided;
+  double t_end = 0;        ///< time the run stopped [s]
+  double t_converge = 0;   ///< time from which the tolerances held to the end, NaN if they did not [s]
+  double peak_df = 0;      ///< max over samples of max_i |df_i| [N]
+  double peak_speed = 0;   ///< max over samples of max_i ||v_i^r|| [m/s]
+  bool in_43 = false;      ///< inside the paper's condition (43)
+  bool in_certified = false;  ///< inside {V_w < c*}
+  std::string reason;      ///< the solver's message when not converged
+};
+
+struct CertifiedSet {
+  double level = 0;        ///< c*
+  double level_eps = 0;    ///< pi^2/8
+  double level_delta = 0;  ///< delta^2 / (2 k_delta)
+  double level_force = 0;  ///< min of V_w on the f = 0 set (inf if empty)
+  std::array<double, 3> witness{};  ///< (eps1, eps2, delta_hat) where the force bound is attained
+  bool contains(double eps1, double eps2, double delta_hat, const ModelParams& p) const;
+};
+
+/// Paper's (43): eps1^2 + eps2^2 + (delta_hat - delta)^2 < (pi/2)^2.
+bool condition_43(double eps1, double eps2, double delta_hat, double delta);
+
+/// c* for these parameters and the motion's range over [t_on, horizon].
+CertifiedSet certified_set(const ModelParams& p, double horizon);
+
+/// Classifies one trajectory. Reuses the caller's solver memory (one per thread).
+class RoaClassifier {
+ public:
+  RoaClassifier(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec, const CertifiedSet& cert);
+  ~RoaClassifier();
+  RoaClassifier(const RoaClassifier&) = delete;
+  RoaClassifier& operator=(const RoaClassifier&) = delete;
+  RoaRow classify(long index, double eps1, double eps2, double d_hat);
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+struct RoaSummary {
+  long total = 0;
+  std::array<long, 6> by_fate{};
+  long in_43 = 0, in_43_converged = 0, converged = 0, in_certified = 0, in_certified_converged = 0;
+  std::vector<RoaRow> counterexamples;  ///< in (43) but not converged (first 100)
+  void add(const RoaRow& r);
+};
+
+/// Runs the sweep over spec's sample indices [first, spec.size()), calling emit
+/// for each row in index order, with OpenMP threads (results do not depend on
+/// the thread count). progress(done, total) is called between chunks.
+void run_roa(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long first,
+             const std::function<void(const RoaRow&)>& emit,
+             const std::function<void(long, long)>& progress = {});
+
+/// The initial state of sample i.
+std::array<double, 3> roa_point(const RoaSpec& spec, const SamplePoints& pts, long i);
+
+}  // namespace comanip
