@@ -3,6 +3,7 @@
 // plot script from those CSVs, and one DIR/report.md. A failing study is reported
 // and the others still run; exit status 1 if any failed.
 // `--write-references DIR` also writes the downsampled regression references.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -75,6 +76,19 @@ int run_reproduce(const ReproduceOptions& o) {
       picked.push_back(*it);
     }
     files = picked;
+  }
+  {  // report order: the study's `order`, then its name; a study that does not load keeps its place by name
+    std::vector<std::pair<int, std::string>> keyed;
+    for (const auto& f : files) {
+      int order = 100;
+      try {
+        order = studies::load_study(f).order;
+      } catch (const std::invalid_argument&) {
+      }
+      keyed.emplace_back(order, f);
+    }
+    std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t i = 0; i < files.size(); ++i) files[i] = keyed[i].second;
   }
   if (o.list) {
     for (const auto& f : files) fmt::print("{}: {}\n", fs::path(f).stem().string(), studies::load_study(f).title);

@@ -272,11 +272,12 @@ Study load_study(const std::string& path) {
   Study s;
   s.name = std::filesystem::path(path).stem().string();
   s.title = get_string(w, t, "title", s.name);
+  s.order = static_cast<int>(get_number(w, t, "order", s.order));
   s.plot = get_string(w, t, "plot");
   s.report = get_string(w, t, "report");
   for (const auto& [k, node] : t) {
     const std::string key(k.str());
-    if (key != "title" && key != "plot" && key != "report" && key != "run" && key != "sweep" && key != "reference")
+    if (key != "title" && key != "order" && key != "plot" && key != "report" && key != "run" && key != "sweep" && key != "reference")
       fail(w, node, fmt::format("unknown study key '{}'", key));
   }
   if (const auto* runs = t["run"].as_array()) {

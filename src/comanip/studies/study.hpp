@@ -5,6 +5,7 @@
 // load_study() reads the TOML; evaluate() runs the study and returns its tables
 // and metrics without writing anything (the `reproduce` subcommand writes).
 //
+//   title, order (position in the report), plot (script), report (markdown)
 //   [[run]]  name, label, scenario, kind = "simulate" | "experiment"
 //            [run.config]      same keys as `comanip simulate --config`
 //            [run.experiment]  ExperimentOptions fields (model/experiment.hpp)
@@ -53,6 +54,7 @@ struct Reference {
 struct Study {
   std::string name;         ///< file stem, e.g. "fig8"
   std::string title;
+  int order = 100;          ///< position in the report (then by name)
   std::string plot;         ///< plot script under the study directory, "" for none
   std::string report;       ///< markdown with {run:metric[:fmt]} placeholders
   std::vector<RunSpec> runs;
