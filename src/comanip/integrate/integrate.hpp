@@ -80,7 +80,10 @@ RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename M
         res.status = event_status<Model>(a.fired);
         std::string names;
         for (int i = 0; i < Model::n_events; ++i)
-          if (a.fired[i]) names += (names.empty() ? "" : ",") + std::string(Model::event_names[i]);
+          if (a.fired[i]) {
+            if (!names.empty()) names += ',';
+            names += Model::event_names[i];
+          }
         res.message = fmt::format("event {} at t = {:.9g} s", names, t);
       } else {
         res.status = a.status;
