@@ -19,7 +19,7 @@ void print_list() {
   for (const auto& name : scenario_names()) {
     const Config c = scenario(name);
     fmt::print("{}: {}\n", name, c.description);
-    for (const auto& [k, v, u] : describe(c)) fmt::print("    {} = {}{}\n", k, v, u.empty() ? "" : " " + u);
+    for (const auto& [k, v, u] : describe(c)) fmt::print("    {} = {}{}{}\n", k, v, u.empty() ? "" : " ", u);
   }
 }
 

@@ -60,7 +60,10 @@ Config scenario(const std::string& name) {
     c.description = "Fig. 9: d_hat converges from d_hat(0) = 0.2 m to d = 0.485 m";
   } else {
     std::string known;
-    for (const auto& n : scenario_names()) known += (known.empty() ? "" : ", ") + n;
+    for (const auto& n : scenario_names()) {
+      if (!known.empty()) known += ", ";
+      known += n;
+    }
     throw std::invalid_argument(fmt::format("unknown scenario '{}' (known: {})", name, known));
   }
   c.scenario = name;
