@@ -170,6 +170,55 @@ TEST(EndEffector, ReducedModelReproducesFullModel) {
   }
 }
 
+// The force variant only selects which closed form is reported; the physical force is
+// the derived one (the full model, which uses no closed form, never sees the variant).
+// The reduced model's force_zero event uses p.variants.force (reduced.hpp:63), so with
+// variants.force = printed and f^d = -5 N it stops at t = 10 s, where the printed f
+// crosses 0 with phi_dot^d, although the real force is ~5 N and the full model runs on.
+TEST(EndEffector, ForceVariantDoesNotChangeWhereTheReducedModelStops) {
+  GTEST_SKIP() << "bug reported: reduced.hpp:63 force_zero event uses p.variants.force";
+  Config cfg = scenario("fig8");
+  cfg.params.variants.force = Variants::Force::printed;
+  const ReducedModel rm(cfg.params);
+  const auto red = integrate(rm, ReducedModel::initial_state(cfg.initial), cfg.integrator, Backend::cvode);
+  const FullModel fm(cfg.params);
+  const auto full = integrate(fm, fm.initial_state(cfg.initial), cfg.integrator, Backend::cvode);
+  EXPECT_TRUE(full.ok()) << full.message;
+  EXPECT_TRUE(red.ok()) << red.message;  // fails: singular_set, "event force_zero at t = 10 s"
+}
+
+// Section II-D / Fig. 5 (adaptive law off, pure rotation, eps(0) = 0, d_hat < d): eps_1 = eps_2 = eps
+// with eps_dot = phi_dot^d (1 - (d_hat/d) / cos eps), so the full model settles at cos eps = d_hat / d
+// with the force sin eps v_w / (k_p cos^2 eps): d_hat = 0.40 m gives 36.87 deg and 3.750 N.
+TEST(EndEffector, Fig5SettlesWhereCosEpsIsDhatOverD) {
+  for (double d_hat : {0.40, 0.45}) {
+    Config cfg = scenario("fig5");
+    cfg.initial.d_hat = d_hat;
+    const double eps_star = std::acos(d_hat / cfg.params.plant.d);
+    // linearised eps_dot = -phi_dot^d tan(eps*) (eps - eps*): run 25 time constants
+    const double rate = 0.1 * std::tan(eps_star);
+    cfg.integrator.horizon = 25.0 / rate;
+    cfg.integrator.dt_out = 1.0;
+    const FullModel m(cfg.params);
+    FullModel::State x_end;
+    const auto res = integrate(m, m.initial_state(cfg.initial), cfg.integrator, Backend::cvode,
+                               [&](double, const FullModel::State& x) { x_end = x; });
+    ASSERT_TRUE(res.ok()) << res.message;
+    const auto g = FullModel::geometric(x_end, cfg.params.plant);
+    const double v_w = v_omega_hat(d_hat, 0.1);
+    const double f_star = std::sin(eps_star) * v_w / (0.005 * std::pow(std::cos(eps_star), 2));
+    // remaining transient: 10 x eps* exp(-25) (x10 for the nonlinear start), plus 100 rtol of global error
+    const double tol_eps = 10 * eps_star * std::exp(-25.0) + 100 * cfg.integrator.rtol;
+    EXPECT_NEAR(g[0], eps_star, tol_eps) << d_hat;
+    EXPECT_NEAR(g[1], eps_star, tol_eps) << d_hat;
+    // df/deps = v_w (1 + sin^2) / (k_p cos^3) converts the eps tolerance
+    const double dfde = v_w * (1 + std::pow(std::sin(eps_star), 2)) / (0.005 * std::pow(std::cos(eps_star), 3));
+    EXPECT_NEAR(m.snapshot(res.t_end, x_end).f, f_star, dfde * tol_eps) << d_hat;
+    std::printf("[ end_effector ] fig5 d_hat = %.2f m: eps -> %.4f deg (closed form %.4f), f -> %.4f N (%.4f)\n",
+                d_hat, deg(g[0]), deg(eps_star), m.snapshot(res.t_end, x_end).f, f_star);
+  }
+}
+
 /// Central differences of model.rhs with step h_j = sqrt(eps) max(1, |x_j|), compared
 /// with the autodiff Jacobian. Tolerance per entry: the truncation error, estimated
 /// by Richardson from the step 2h (D(h) - J = (D(2h) - D(h)) / 3 to leading order),
