@@ -71,7 +71,10 @@ Metadata base_metadata(const Config& c, const ForceMapSpec& s, const ForcemapOpt
   }
   auto list = [](const std::vector<double>& v) {
     std::string s;
-    for (double x : v) s += fmt::format(s.empty() ? "{}" : ",{}", x);
+    for (double x : v) {
+      if (!s.empty()) s += ',';
+      s += fmt::format("{}", x);
+    }
     return s;
   };
   m.emplace_back("forcemap.eps1_deg", o.eps1);
