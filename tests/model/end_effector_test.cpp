@@ -176,7 +176,6 @@ TEST(EndEffector, ReducedModelReproducesFullModel) {
 // variants.force = printed and f^d = -5 N it stops at t = 10 s, where the printed f
 // crosses 0 with phi_dot^d, although the real force is ~5 N and the full model runs on.
 TEST(EndEffector, ForceVariantDoesNotChangeWhereTheReducedModelStops) {
-  GTEST_SKIP() << "bug reported: reduced.hpp:63 force_zero event uses p.variants.force";
   Config cfg = scenario("fig8");
   cfg.params.variants.force = Variants::Force::printed;
   const ReducedModel rm(cfg.params);

@@ -60,7 +60,7 @@ struct ReducedModel : ClosedLoopEvents {
     g[0] = std::cos(x[eps1]);
     g[1] = std::cos(x[eps2]);
     g[2] = x[delta_hat];
-    g[3] = p.adapt.active(t) ? force_terms(errors(t, x), p.force, p.variants.force).f : 1.0;
+    g[3] = p.adapt.active(t) ? force_terms(errors(t, x), p.force).f : 1.0;  // the physical force, whatever is reported
   }
 
   std::array<double, 4> breakpoints() const { return comanip::breakpoints(p); }
