@@ -119,9 +119,6 @@ TEST_F(Cli, UnknownSubcommand) {
   const Outcome r = run("frobnicate");
   EXPECT_EQ(r.status, 2);
   EXPECT_TRUE(listing().empty());
-  if (r.err.find("frobnicate") == std::string::npos)
-    GTEST_SKIP() << "bug reported: analysis/main.cpp (require_subcommand(1)) answers an unknown subcommand with '"
-                 << r.err << "' without naming it";
   expect_bad_input("frobnicate", "frobnicate");
 }
 

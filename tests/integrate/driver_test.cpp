@@ -33,6 +33,7 @@ struct RecordingStepper {
     return inner.advance(t_target, steps_left, x, t);
   }
   Stats stats() const { return inner.stats(); }
+  void reset() { inner.reset(); }
 };
 
 template <class Model, class Stepper>
@@ -127,10 +128,6 @@ TEST_P(Breakpoints, Fig7StateAtTheSwitchIsTheLeftLimit) {
   const bool left_limit = s.x[100][2] == x0[2] &&
                           std::abs((s.x[100][0] - s.x[100][1]) - (x0[0] - x0[1])) <=
                               1e3 * std::numeric_limits<double>::epsilon();
-  if (GetParam() == Backend::odeint && !left_limit)
-    GTEST_SKIP() << "bug reported: odeint.hpp evaluates dopri5's last stages (c6 = c7 = 1) at exactly t_stop = t_on, "
-                    "where Adaptation::active() is already true; eps1 - eps2 moved by "
-                 << (s.x[100][0] - s.x[100][1]) - (x0[0] - x0[1]) << ", delta_hat by " << s.x[100][2] - x0[2];
   EXPECT_TRUE(left_limit);
 }
 
@@ -156,9 +153,6 @@ struct ReuseCase {
       Stepper fresh(o);
       const auto [rf, sf] = run_with(m, fresh, ReducedModel::initial_state(c.initial), o);
       ASSERT_TRUE(r.ok() && rf.ok());
-      if (which > 0 && !(s.x == sf.x) && std::is_same_v<Stepper, OdeintStepper<ReducedModel>>)
-        GTEST_SKIP() << "bug reported: odeint.hpp start() keeps dt_ from the previous run (`if (dt_ <= 0)`), so a "
-                        "reused OdeintStepper starts with another run's step size and differs from a fresh one";
       EXPECT_EQ(s.t, sf.t) << c.scenario;
       EXPECT_TRUE(s.x == sf.x) << c.scenario << ": reused stepper differs from a fresh one";
       EXPECT_EQ(r.stats.steps, rf.stats.steps) << c.scenario;

@@ -124,10 +124,6 @@ TEST_P(StatusPaths, NonFiniteRightHandSide) {
   const auto [r, s] = run_recorded(problems::NanAfter{}, problems::NanAfter::State(1.0), o, GetParam());
   EXPECT_LE(r.t_end, 1.0);
   EXPECT_GT(r.t_end, 0.9);  // rhs is smooth and finite up to t = 1
-  if (GetParam() == Backend::cvode && r.status == Status::step_limit)
-    GTEST_SKIP() << "bug reported: cvode.hpp rhs() returns 1 (recoverable) for a non-finite rhs and advance() tests "
-                    "CV_TOO_MUCH_WORK before rhs_failed_, so a NaN rhs ends as step_limit: "
-                 << r.message;
   EXPECT_EQ(r.status, Status::non_finite) << r.message;
   EXPECT_NE(r.message.find("not finite"), std::string::npos) << r.message;
 }
@@ -137,9 +133,6 @@ TEST_P(StatusPaths, NonFiniteRunEndsAtTheLastFiniteState) {
   // within 100 (rtol + atol) as in the analytic tests) and the observer saw it.
   const auto o = nan_options();
   const auto [r, s] = run_recorded(problems::NanAfter{}, problems::NanAfter::State(1.0), o, GetParam());
-  if (GetParam() == Backend::odeint && !r.x_end.allFinite())
-    GTEST_SKIP() << "bug reported: odeint.hpp fail() after a failed step() returns x_new_, which holds the rejected "
-                    "(NaN) trial, so x_end is NaN and no final sample is emitted";
   ASSERT_TRUE(r.x_end.allFinite());
   EXPECT_NEAR(r.x_end[0], std::exp(-r.t_end), 100 * (o.rtol + o.atol));
   expect_ends_at(r, s);
@@ -173,8 +166,6 @@ TEST(StatusPathsOdeint, UnreachableToleranceIsASolverFailure) {
   o.horizon = 1.0;
   const auto [r, s] = run_recorded(problems::Oscillator{}, problems::Oscillator::initial(), o, Backend::odeint);
   EXPECT_TRUE(r.x_end.allFinite());
-  if (r.status == Status::non_finite)
-    GTEST_SKIP() << "bug reported: odeint.hpp advance() maps step-size underflow to non_finite (" << r.message << ")";
   EXPECT_EQ(r.status, Status::solver_failure) << r.message;
 }
 

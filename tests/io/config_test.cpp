@@ -199,9 +199,7 @@ TEST(Config, NonFiniteDegreeKeysNameTheKey) {
                         "plant.theta2_deg", "motion.phi_dot.phase_deg"}) {
     const std::string m = validate_after(k, "nan", false);
     EXPECT_NE(m, "no exception") << k;
-    if (m.find(k) == std::string::npos)
-      GTEST_SKIP() << "bug reported: validate() names the radian field, not the _deg key the user set: " << k
-                   << " -> '" << m << "'";
+    EXPECT_NE(m.find(k), std::string::npos) << k << " -> '" << m << "'";
   }
 }
 

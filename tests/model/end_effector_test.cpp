@@ -172,8 +172,8 @@ TEST(EndEffector, ReducedModelReproducesFullModel) {
 
 // The force variant only selects which closed form is reported; the physical force is
 // the derived one (the full model, which uses no closed form, never sees the variant).
-// The reduced model's force_zero event uses p.variants.force (reduced.hpp:63), so with
-// variants.force = printed and f^d = -5 N it stops at t = 10 s, where the printed f
+// Regression: the reduced model's force_zero event once used p.variants.force, so with
+// variants.force = printed and f^d = -5 N it stopped at t = 10 s, where the printed f
 // crosses 0 with phi_dot^d, although the real force is ~5 N and the full model runs on.
 TEST(EndEffector, ForceVariantDoesNotChangeWhereTheReducedModelStops) {
   Config cfg = scenario("fig8");

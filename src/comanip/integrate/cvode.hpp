@@ -12,6 +12,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <fmt/format.h>
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -74,13 +75,20 @@ class CvodeStepper {
     }
   }
 
-  /// (Re)starts at (t0, x) for a segment that must not step past t_stop.
+  /// A new run begins (nothing to forget: CVodeReInit resets everything).
+  void reset() {}
+
+  /// (Re)starts at (t0, x) for a segment that must not step past t_stop. The
+  /// right-hand side is evaluated at min(t, t_stop - 1 ulp), so a breakpoint at
+  /// t_stop is seen from the left.
   void start(const Model& m, double t0, const State& x, double t_stop) {
     using sundials::check;
     model_ = &m;
     Eigen::Map<State>(N_VGetArrayPointer(y_.get())) = x;
     check(CVodeReInit(mem_.get(), t0, y_.get()), "CVodeReInit");
     check(CVodeSetStopTime(mem_.get(), t_stop), "CVodeSetStopTime");
+    t_left_ = std::nextafter(t_stop, t0);
+    rhs_failed_ = false;
     last_error_.clear();
   }
 
@@ -88,7 +96,6 @@ class CvodeStepper {
   Advance<Model> advance(double t_target, long steps_left, State& x, double& t) {
     Advance<Model> a;
     sundials::check(CVodeSetMaxNumSteps(mem_.get(), std::max(1L, steps_left)), "CVodeSetMaxNumSteps");
-    rhs_failed_ = false;
     const int flag = CVode(mem_.get(), t_target, y_.get(), &t, CV_NORMAL);
     x = Eigen::Map<const State>(N_VGetArrayPointer(y_.get()));
     if (flag == CV_SUCCESS || flag == CV_TSTOP_RETURN) return a;
@@ -101,7 +108,7 @@ class CvodeStepper {
     }
     a.kind = Advance<Model>::failed;
     const std::string name = CVodeGetReturnFlagName(flag);
-    if (flag == CV_TOO_MUCH_WORK) {
+    if (flag == CV_TOO_MUCH_WORK && !rhs_failed_) {
       a.status = Status::step_limit;
       a.message = fmt::format("max_steps = {} reached", opt_.max_steps);
     } else if (rhs_failed_ || flag == CV_RHSFUNC_FAIL || flag == CV_FIRST_RHSFUNC_ERR ||
@@ -135,21 +142,25 @@ class CvodeStepper {
  private:
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<CvodeStepper*>(user);
+    // Sticky: CVODE's fixed-point solver treats a failed rhs as a convergence
+    // failure and creeps on with smaller steps; failing every later call too
+    // ends the run at once.
+    if (self->rhs_failed_) return -1;
     const Eigen::Map<const State> x(N_VGetArrayPointer(y));
     Eigen::Map<State> dx(N_VGetArrayPointer(ydot));
     State d;
-    self->model_->rhs(t, State(x), d);
+    self->model_->rhs(std::min(t, self->t_left_), State(x), d);
     dx = d;
     if (!x.allFinite() || !d.allFinite()) {
       self->rhs_failed_ = true;
-      return 1;  // recoverable: CVODE retries with a smaller step, then reports
+      return -1;  // unrecoverable: a NaN/Inf right-hand side is reported, not stepped around
     }
     return 0;
   }
   static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
     auto* self = static_cast<CvodeStepper*>(user);
     std::array<double, Model::n_events> out{};
-    self->model_->events(t, State(Eigen::Map<const State>(N_VGetArrayPointer(y))), out);
+    self->model_->events(std::min(t, self->t_left_), State(Eigen::Map<const State>(N_VGetArrayPointer(y))), out);
     for (int i = 0; i < Model::n_events; ++i) g[i] = std::isfinite(out[i]) ? out[i] : 0.0;
     return 0;
   }
@@ -157,7 +168,7 @@ class CvodeStepper {
                       N_Vector) {
     auto* self = static_cast<CvodeStepper*>(user);
     const State x = Eigen::Map<const State>(N_VGetArrayPointer(y));
-    const auto jac = autodiff_jacobian(*self->model_, t, x);
+    const auto jac = autodiff_jacobian(*self->model_, std::min(t, self->t_left_), x);
     if (!jac.allFinite()) return 1;
     Eigen::Map<Eigen::Matrix<double, N, N>>(SUNDenseMatrix_Data(J)) = jac;  // column-major both
     return 0;
@@ -168,6 +179,7 @@ class CvodeStepper {
 
   IntegratorOptions opt_;
   const Model* model_ = nullptr;
+  double t_left_ = 0;  ///< the segment's end, one ulp early: the rhs there is its left limit
   bool rhs_failed_ = false;
   std::string last_error_;
   std::unique_ptr<std::remove_pointer_t<SUNContext>, sundials::ContextDeleter> ctx_;

@@ -42,6 +42,7 @@ RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename M
   stops.erase(std::unique(stops.begin(), stops.end()), stops.end());
   stops.push_back(T);
 
+  stepper.reset();
   State x = x0;
   double t = t0;
   res.x_end = x;

@@ -29,15 +29,21 @@ class OdeintStepper {
 
   explicit OdeintStepper(const IntegratorOptions& opt) : opt_(opt) {}
 
+  /// A new run begins: forget the previous run's step size.
+  void reset() { dt_ = 0; }
+
+  /// (Re)starts at (t0, x) for a segment that must not step past t_stop; the
+  /// right-hand side is evaluated at min(t, t_stop - 1 ulp) (left limit at a breakpoint).
   void start(const Model& m, double t0, const State& x, double t_stop) {
     model_ = &m;
     t_stop_ = t_stop;
+    t_left_ = std::nextafter(t_stop, t0);
     t_old_ = t_new_ = t0;
     x_old_ = x_new_ = x;
     stats_ = Stats{};
     call(x_new_, dx_new_, t0);
     dx_old_ = dx_new_;
-    model_->events(t0, x_new_, g_new_);
+    events_at(t0, x_new_, g_new_);
     if (dt_ <= 0) dt_ = std::min(1e-4, t_stop - t0);
     dt_ = std::min(dt_, t_stop - t0);
   }
@@ -46,9 +52,14 @@ class OdeintStepper {
     Advance<Model> a;
     while (t_new_ < t_target) {
       if (steps_left-- <= 0) return fail(a, Status::step_limit, fmt::format("max_steps = {} reached", opt_.max_steps), x, t);
-      if (!step()) return fail(a, Status::non_finite, "state or right-hand side not finite", x, t);
+      switch (step()) {
+        case StepResult::accepted: break;
+        case StepResult::non_finite: return fail(a, Status::non_finite, "state or right-hand side not finite", x, t);
+        case StepResult::underflow:
+          return fail(a, Status::solver_failure, fmt::format("step size underflow ({:.3g} s)", dt_), x, t);
+      }
       std::array<double, Model::n_events> g_old = g_new_;
-      model_->events(t_new_, x_new_, g_new_);
+      events_at(t_new_, x_new_, g_new_);
       double t_root = std::numeric_limits<double>::infinity();
       for (int i = 0; i < Model::n_events; ++i) {
         if (g_old[i] != 0 && (g_new_[i] == 0 || std::signbit(g_old[i]) != std::signbit(g_new_[i])))
@@ -58,7 +69,7 @@ class OdeintStepper {
         t = t_root;
         interpolate(t, x);
         std::array<double, Model::n_events> g{};
-        model_->events(t, x, g);
+        events_at(t, x, g);
         const double tol = 1e-9;
         for (int i = 0; i < Model::n_events; ++i)
           a.fired[i] = g_old[i] != 0 && (std::abs(g[i]) <= tol || std::signbit(g_old[i]) != std::signbit(g[i]));
@@ -75,34 +86,44 @@ class OdeintStepper {
 
  private:
   void call(const State& x, State& dx, double t) {
-    model_->rhs(t, x, dx);
+    model_->rhs(std::min(t, t_left_), x, dx);
     ++stats_.rhs_evals;
   }
 
-  /// One accepted step from t_new_, never past t_stop_. False if no finite step exists.
-  bool step() {
-    x_old_ = x_new_;
-    dx_old_ = dx_new_;
-    t_old_ = t_new_;
+  void events_at(double t, const State& x, std::array<double, Model::n_events>& g) const {
+    model_->events(std::min(t, t_left_), x, g);
+  }
+
+  enum class StepResult { accepted, non_finite, underflow };
+
+  /// One accepted step from t_new_, never past t_stop_; on failure the last
+  /// accepted state stays in x_new_.
+  StepResult step() {
     auto sys = [this](const State& x, State& dx, double t) { call(x, dx, t); };
     for (;;) {
-      const double room = t_stop_ - t_old_;
+      const double room = t_stop_ - t_new_;
       const bool last = dt_ >= room;
       const double dt = last ? room : dt_;
-      State err;
-      stepper_.do_step(sys, x_old_, dx_old_, t_old_, x_new_, dx_new_, dt, err);
-      const double e = (err.array().abs() / (opt_.atol + opt_.rtol * x_old_.array().abs())).maxCoeff();
-      const bool finite = x_new_.allFinite() && dx_new_.allFinite() && std::isfinite(e);
+      State err, x_try, dx_try;
+      stepper_.do_step(sys, x_new_, dx_new_, t_new_, x_try, dx_try, dt, err);
+      const double e = (err.array().abs() / (opt_.atol + opt_.rtol * x_new_.array().abs())).maxCoeff();
+      const bool finite = x_try.allFinite() && dx_try.allFinite() && std::isfinite(e);
       if (finite && e <= 1.0) {
         ++stats_.steps;
+        x_old_ = x_new_;
+        dx_old_ = dx_new_;
+        t_old_ = t_new_;
+        x_new_ = x_try;
+        dx_new_ = dx_try;
         t_new_ = last ? t_stop_ : t_old_ + dt;
         const double grow = e < 0.5 ? std::min(5.0, 0.9 * std::pow(std::max(e, 1e-10), -1.0 / 5)) : 1.0;
         dt_ = std::max(dt_, dt) * grow;  // a short last step does not shrink the next segment's
-        return true;
+        return StepResult::accepted;
       }
       ++stats_.error_test_failures;
       dt_ = finite ? dt * std::max(0.2, 0.9 * std::pow(e, -1.0 / 4)) : 0.25 * dt;
-      if (!(dt_ > 1e-14 * std::max(1.0, std::abs(t_old_)))) return false;
+      if (!(dt_ > 1e-14 * std::max(1.0, std::abs(t_new_))))
+        return finite ? StepResult::underflow : StepResult::non_finite;
     }
   }
 
@@ -120,7 +141,7 @@ class OdeintStepper {
     State x;
     interpolate(t, x);
     std::array<double, Model::n_events> g{};
-    model_->events(t, x, g);
+    events_at(t, x, g);
     return g[i];
   }
 
@@ -160,7 +181,7 @@ class OdeintStepper {
   IntegratorOptions opt_;
   Dopri stepper_;
   const Model* model_ = nullptr;
-  double t_stop_ = 0, t_old_ = 0, t_new_ = 0, dt_ = 0;
+  double t_stop_ = 0, t_left_ = 0, t_old_ = 0, t_new_ = 0, dt_ = 0;
   State x_old_, x_new_, dx_old_, dx_new_;
   std::array<double, Model::n_events> g_new_{};
   Stats stats_;

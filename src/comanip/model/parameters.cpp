@@ -19,7 +19,7 @@ void positive(const char* name, double v) {
 
 void Signal::validate(const std::string& name) const {
   for (auto [field, v] : {std::pair{"value", value}, {"amplitude", amplitude}, {"omega", omega},
-                          {"phase", phase}, {"t_step", t_step}}) {
+                          {"phase_deg", phase}, {"t_step", t_step}}) {
     if (!std::isfinite(v))
       throw std::invalid_argument(fmt::format("{}.{} must be finite, got {}", name, field, v));
   }
@@ -39,15 +39,15 @@ const char* to_string(Signal::Kind k) {
 void Plant::validate() const {
   positive("plant.d", d);
   positive("plant.stiffness", stiffness);
-  finite("plant.theta1", theta1);
-  finite("plant.theta2", theta2);
+  finite("plant.theta1_deg", theta1);
+  finite("plant.theta2_deg", theta2);
 }
 
 void Initial::validate() const {
-  finite("initial.eps1", eps1);
-  finite("initial.eps2", eps2);
+  finite("initial.eps1_deg", eps1);
+  finite("initial.eps2_deg", eps2);
   positive("initial.d_hat", d_hat);
-  finite("initial.phi_o", phi_o);
+  finite("initial.phi_o_deg", phi_o);
 }
 
 void ForceControl::validate() const {
