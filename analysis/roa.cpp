@@ -3,6 +3,7 @@
 // renamed to OUT when the sweep is complete. --resume continues a partial file
 // written with the same settings, so a killed sweep loses and repeats nothing.
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <fmt/format.h>
@@ -16,6 +17,10 @@
 #include "comanip/simulate.hpp"
 #include "comanip/version.hpp"
 #include "common.hpp"
+
+#ifdef COMANIP_WITH_MPI
+#include <mpi.h>
+#endif
 
 namespace comanip::cli {
 namespace {
@@ -83,14 +88,37 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
   for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
   std::string s;
   for (const auto& [k, v] : m) s += fmt::format("# {}: {}\n", k, v);
-  s += "index,eps1_deg,eps2_deg,d_hat,fate,t_end,t_converge,peak_df,peak_speed,in_43,in_certified\n";
+  s += "index,eps1_deg,eps2_deg,d_hat,fate,t_end,t_converge,peak_df,peak_speed,in_43,in_certified,reason\n";
   return s;
 }
 
 std::string format_row(const RoaRow& r) {
-  return fmt::format("{},{:.12g},{:.12g},{:.12g},{},{:.9g},{:.9g},{:.9g},{:.9g},{},{}\n", r.index, deg(r.eps1),
+  std::string reason = r.reason;
+  for (char& ch : reason)
+    if (ch == ',' || ch == '\n') ch = ';';
+  return fmt::format("{},{:.12g},{:.12g},{:.12g},{},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n", r.index, deg(r.eps1),
                      deg(r.eps2), r.d_hat, to_string(r.fate), r.t_end, r.t_converge, r.peak_df, r.peak_speed,
-                     int(r.in_43), int(r.in_certified));
+                     int(r.in_43), int(r.in_certified), reason);
+}
+
+/// The summary's view of one CSV data line (the inverse of format_row for what it needs).
+bool parse_row(const std::string& line, RoaRow& r) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) cells.push_back(cell);
+  if (cells.size() < 11) return false;
+  r.index = std::stol(cells[0]);
+  r.eps1 = rad(std::stod(cells[1]));
+  r.eps2 = rad(std::stod(cells[2]));
+  r.d_hat = std::stod(cells[3]);
+  for (int k = 0; k < 6; ++k)
+    if (cells[4] == to_string(static_cast<Fate>(k))) r.fate = static_cast<Fate>(k);
+  r.t_end = std::stod(cells[5]);
+  r.in_43 = cells[9] == "1";
+  r.in_certified = cells[10] == "1";
+  r.reason = cells.size() > 11 ? cells[11] : "";
+  return true;
 }
 
 /// Rows already complete in a partial file with the same header; truncates a torn last line.
@@ -130,7 +158,51 @@ std::string summary_markdown(const RoaSummary& s, const CertifiedSet& cert, cons
   return md;
 }
 
+/// The process group of an `mpirun -np N comanip roa ...` launch (a single
+/// process otherwise): rank 0 writes; chunk k of the sweep belongs to rank k % N.
+struct Ranks {
+  int rank = 0, size = 1;
+#ifdef COMANIP_WITH_MPI
+  bool owned = false;
+  Ranks() {
+    if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMI_SIZE")) return;  // not launched by mpirun
+    int inited = 0;
+    MPI_Initialized(&inited);
+    if (!inited) {
+      MPI_Init(nullptr, nullptr);
+      owned = true;
+    }
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+  }
+  ~Ranks() {
+    if (owned) MPI_Finalize();
+  }
+  long broadcast(long v) const {
+    if (size > 1) MPI_Bcast(&v, 1, MPI_LONG, 0, MPI_COMM_WORLD);
+    return v;
+  }
+  void send(const std::string& text, int tag) const {
+    MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, 0, tag, MPI_COMM_WORLD);
+  }
+  std::string receive(int from, int tag) const {
+    MPI_Status st;
+    MPI_Probe(from, tag, MPI_COMM_WORLD, &st);
+    int n = 0;
+    MPI_Get_count(&st, MPI_CHAR, &n);
+    std::string text(static_cast<std::size_t>(n), '\0');
+    MPI_Recv(text.data(), n, MPI_CHAR, from, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    return text;
+  }
+#else
+  long broadcast(long v) const { return v; }
+  void send(const std::string&, int) const {}
+  std::string receive(int, int) const { return {}; }
+#endif
+};
+
 int run_roa_cmd(const RoaOptions& o) {
+  const Ranks ranks;
   const Config c = o.config.build();
   RoaSpec spec;
   spec.sampler = sampler_from_string(o.sampler.c_str());
@@ -143,68 +215,79 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.tol_eps = rad(o.tol_eps_deg);
   spec.tol_d = o.tol_d;
   spec.stop_certified = !o.no_stop;
-  spec.validate();
-  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  RoaSweep sweep(c.params, c.integrator, spec);
+  const CertifiedSet& cert = sweep.certified();
   const std::string head = header(c, spec, cert);
   const std::string partial = o.out + ".partial";
-  long first = 0;
-  if (o.resume) {
-    first = resume_point(partial, head);
-  } else {
-    AtomicFile probe(partial);  // checks the directory is writable before any work
+  const long chunk = 1024;
+  const long total = sweep.size();
+  if (ranks.rank != 0) {  // compute this rank's chunks and hand them to rank 0
+    const long first = ranks.broadcast(0);
+    if (first < 0) return 2;
+    for (long start = first, k = 0; start < total; start += chunk, ++k) {
+      if (k % ranks.size != ranks.rank) continue;
+      std::string text;
+      for (const RoaRow& r : sweep.run_chunk(start, chunk)) text += format_row(r);
+      ranks.send(text, static_cast<int>(k % 1000000));
+    }
+    return 0;
   }
-  std::FILE* f = std::fopen(partial.c_str(), o.resume ? "ab" : "wb");
-  if (!f) throw std::invalid_argument(fmt::format("cannot write output file '{}'", partial));
+  long first = 0;
+  std::FILE* f = nullptr;
+  try {
+    if (o.resume) {
+      first = resume_point(partial, head);
+    } else {
+      AtomicFile probe(partial);  // checks the directory is writable before any work
+    }
+    f = std::fopen(partial.c_str(), o.resume ? "ab" : "wb");
+    if (!f) throw std::invalid_argument(fmt::format("cannot write output file '{}'", partial));
+  } catch (...) {
+    ranks.broadcast(-1);
+    throw;
+  }
+  ranks.broadcast(first);
   if (!o.resume) std::fputs(head.c_str(), f);
   // The summary covers all rows: re-read those a resumed run already has.
   RoaSummary summary;
-  const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
   if (first > 0) {
     std::ifstream in(partial);
     std::string line;
-    while (std::getline(in, line) && (line.empty() || line[0] == '#' || line[0] == 'i')) {
-    }
-    do {
-      std::stringstream ss(line);
-      std::string cell;
-      std::vector<std::string> cells;
-      while (std::getline(ss, cell, ',')) cells.push_back(cell);
-      if (cells.size() != 11) break;
-      RoaRow r;
-      r.index = std::stol(cells[0]);
-      r.eps1 = rad(std::stod(cells[1]));
-      r.eps2 = rad(std::stod(cells[2]));
-      r.d_hat = std::stod(cells[3]);
-      for (int k = 0; k < 6; ++k)
-        if (cells[4] == to_string(static_cast<Fate>(k))) r.fate = static_cast<Fate>(k);
-      r.t_end = std::stod(cells[5]);
-      r.in_43 = cells[9] == "1";
-      r.in_certified = cells[10] == "1";
-      summary.add(r);
-    } while (std::getline(in, line));
+    RoaRow r;
+    while (std::getline(in, line))
+      if (!line.empty() && line[0] != '#' && line[0] != 'i' && parse_row(line, r)) summary.add(r);
   }
   const auto t0 = std::chrono::steady_clock::now();
   auto last = t0;
-  const long total = spec.size();
-  fmt::print(stderr, "comanip roa: {} samples ({}), certified level c* = {:.6g}, starting at {}\n", total,
-             to_string(spec.sampler), cert.level, first);
-  run_roa(c.params, c.integrator, spec, first,
-          [&](const RoaRow& r) {
-            std::fputs(format_row(r).c_str(), f);
-            summary.add(r);
-          },
-          [&](long done, long all) {
-            std::fflush(f);
-            ::fsync(::fileno(f));
-            const auto now = std::chrono::steady_clock::now();
-            if (std::chrono::duration<double>(now - last).count() < 2.0 && done < all) return;
-            last = now;
-            const double el = std::chrono::duration<double>(now - t0).count();
-            const double rate = static_cast<double>(done - first) / std::max(el, 1e-9);
-            fmt::print(stderr, "comanip roa: {}/{} ({:.1f} %), {:.0f} trajectories/s, ETA {:.0f} s\n", done, all,
-                       100.0 * static_cast<double>(done) / static_cast<double>(all), rate,
-                       static_cast<double>(all - done) / std::max(rate, 1e-9));
-          });
+  auto report = [&](long done) {
+    std::fflush(f);
+    ::fsync(::fileno(f));
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last).count() < 2.0 && done < total) return;
+    last = now;
+    const double el = std::chrono::duration<double>(now - t0).count();
+    const double rate = static_cast<double>(done - first) / std::max(el, 1e-9);
+    fmt::print(stderr, "comanip roa: {}/{} ({:.1f} %), {:.0f} trajectories/s, ETA {:.0f} s\n", done, total,
+               100.0 * static_cast<double>(done) / static_cast<double>(total), rate,
+               static_cast<double>(total - done) / std::max(rate, 1e-9));
+  };
+  fmt::print(stderr, "comanip roa: {} samples ({}) on {} process(es), certified level c* = {:.6g}, starting at {}\n",
+             total, to_string(spec.sampler), ranks.size, cert.level, first);
+  for (long start = first, k = 0; start < total; start += chunk, ++k) {
+    std::string text;
+    if (k % ranks.size == 0) {
+      for (const RoaRow& r : sweep.run_chunk(start, chunk)) text += format_row(r);
+    } else {
+      text = ranks.receive(static_cast<int>(k % ranks.size), static_cast<int>(k % 1000000));
+    }
+    std::fputs(text.c_str(), f);
+    std::stringstream lines(text);
+    std::string line;
+    RoaRow r;
+    while (std::getline(lines, line))
+      if (parse_row(line, r)) summary.add(r);
+    report(std::min(start + chunk, total));
+  }
   const bool ok = std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
   if (std::fclose(f) != 0 || !ok) throw std::runtime_error(fmt::format("writing '{}' failed", partial));
   AtomicFile md(o.out + ".summary.md");

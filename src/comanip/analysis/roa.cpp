@@ -268,29 +268,34 @@ std::array<double, 3> roa_point(const RoaSpec& spec, const SamplePoints& pts, lo
   return {lerp(spec.eps1, u[0]), lerp(spec.eps2, u[1]), lerp(spec.d_hat, u[2])};
 }
 
-void run_roa(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long first,
-             const std::function<void(const RoaRow&)>& emit, const std::function<void(long, long)>& progress) {
+namespace {
+const RoaSpec& validated(const RoaSpec& spec, const ModelParams& p, const IntegratorOptions& opt) {
   spec.validate();
   p.validate();
   opt.validate();
-  const CertifiedSet cert = certified_set(p, opt.horizon);
-  const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
-  const long total = pts.size();
+  return spec;
+}
+}  // namespace
+
+RoaSweep::RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec)
+    : spec_(validated(spec, p, opt)),
+      cert_(certified_set(p, opt.horizon)),
+      points_(spec.sampler, spec.grid, spec.n, spec.seed) {
   const int threads = std::max(1, omp_get_max_threads());
-  std::vector<std::unique_ptr<RoaClassifier>> workers;
-  for (int i = 0; i < threads; ++i) workers.push_back(std::make_unique<RoaClassifier>(p, opt, spec, cert));
-  const long chunk = 1024;
-  std::vector<RoaRow> rows(static_cast<std::size_t>(chunk));
-  for (long start = first; start < total; start += chunk) {
-    const long n = std::min(chunk, total - start);
+  for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<RoaClassifier>(p, opt, spec_, cert_));
+}
+
+std::vector<RoaRow> RoaSweep::run_chunk(long start, long n) {
+  n = std::max(0L, std::min(n, size() - start));
+  std::vector<RoaRow> rows(static_cast<std::size_t>(n));
+  const int threads = static_cast<int>(workers_.size());
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
-    for (long k = 0; k < n; ++k) {
-      const auto x = roa_point(spec, pts, start + k);
-      rows[static_cast<std::size_t>(k)] = workers[static_cast<std::size_t>(omp_get_thread_num())]->classify(start + k, x[0], x[1], x[2]);
-    }
-    for (long k = 0; k < n; ++k) emit(rows[static_cast<std::size_t>(k)]);
-    if (progress) progress(start + n, total);
+  for (long k = 0; k < n; ++k) {
+    const auto x = roa_point(spec_, points_, start + k);
+    rows[static_cast<std::size_t>(k)] =
+        workers_[static_cast<std::size_t>(omp_get_thread_num())]->classify(start + k, x[0], x[1], x[2]);
   }
+  return rows;
 }
 
 }  // namespace comanip

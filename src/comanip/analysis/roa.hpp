@@ -26,6 +26,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -107,12 +108,23 @@ struct RoaSummary {
   void add(const RoaRow& r);
 };
 
-/// Runs the sweep over spec's sample indices [first, spec.size()), calling emit
-/// for each row in index order, with OpenMP threads (results do not depend on
-/// the thread count). progress(done, total) is called between chunks.
-void run_roa(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long first,
-             const std::function<void(const RoaRow&)>& emit,
-             const std::function<void(long, long)>& progress = {});
+/// A sweep: the certified set, the sample points and one classifier (with its own
+/// CVODE memory) per OpenMP thread. run_chunk() classifies samples
+/// [start, start + n) in parallel and returns them in index order, so results do
+/// not depend on the thread count, and chunks can be spread over processes.
+class RoaSweep {
+ public:
+  RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec);  ///< validates
+  long size() const { return points_.size(); }
+  const CertifiedSet& certified() const { return cert_; }
+  std::vector<RoaRow> run_chunk(long start, long n);
+
+ private:
+  RoaSpec spec_;
+  CertifiedSet cert_;
+  SamplePoints points_;
+  std::vector<std::unique_ptr<RoaClassifier>> workers_;
+};
 
 /// The initial state of sample i.
 std::array<double, 3> roa_point(const RoaSpec& spec, const SamplePoints& pts, long i);
