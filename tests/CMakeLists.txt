@@ -12,6 +12,9 @@ function(comanip_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE COMANIP_BINARY="$<TARGET_FILE:comanip_cli>"
                                              COMANIP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  if(COMANIP_MPI)
+    target_compile_definitions(${name} PRIVATE COMANIP_TEST_MPI COMANIP_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -1,0 +1,218 @@
+// Region of attraction: samplers, the certified set (by an independent
+// sampling route and along trajectories), classification and determinism.
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <set>
+
+#include "comanip/analysis/roa.hpp"
+#include "comanip/integrate/integrate.hpp"
+#include "comanip/io/scenarios.hpp"
+#include "comanip/model/lyapunov.hpp"
+#include "comanip/model/reduced.hpp"
+
+namespace comanip {
+namespace {
+
+TEST(Sampling, PermutationIsABijection) {
+  for (std::uint64_t n : {1ULL, 2ULL, 1000ULL, 1023ULL, 1025ULL}) {
+    const Permutation p(n, 42);
+    std::set<std::uint64_t> seen;
+    for (std::uint64_t i = 0; i < n; ++i) seen.insert(p(i));
+    EXPECT_EQ(seen.size(), n);
+    EXPECT_LT(*seen.rbegin(), n);
+  }
+}
+
+TEST(Sampling, LatinHypercubeUsesEveryStratumOncePerDimension) {
+  const long n = 1000;
+  const SamplePoints pts(Sampler::lhs, {1, 1, 1}, n, 7);
+  for (int d = 0; d < 3; ++d) {
+    std::set<long> strata;
+    for (long i = 0; i < n; ++i) {
+      const double u = pts(i)[d];
+      ASSERT_GE(u, 0.0);
+      ASSERT_LT(u, 1.0);
+      strata.insert(static_cast<long>(std::floor(u * n)));
+    }
+    EXPECT_EQ(strata.size(), static_cast<std::size_t>(n)) << "dimension " << d;
+  }
+}
+
+TEST(Sampling, SobolFirstPowerOfTwoPointsFillEveryDyadicInterval) {
+  // A digitally shifted Sobol' sequence keeps the net property: the first 2^k
+  // points put exactly one point in each interval [j 2^-k, (j+1) 2^-k) of every
+  // coordinate, and 2^k points in each quarter of a 2-D projection for k >= 2.
+  const int k = 10;
+  const long n = 1L << k;
+  const SamplePoints pts(Sampler::sobol, {1, 1, 1}, n, 3);
+  for (int d = 0; d < 3; ++d) {
+    std::set<long> cells;
+    for (long i = 0; i < n; ++i) cells.insert(static_cast<long>(std::floor(pts(i)[d] * n)));
+    EXPECT_EQ(cells.size(), static_cast<std::size_t>(n)) << "dimension " << d;
+  }
+  for (auto [a, b] : {std::pair{0, 1}, {0, 2}, {1, 2}}) {
+    std::array<long, 16> count{};
+    for (long i = 0; i < n; ++i) ++count[static_cast<std::size_t>(std::floor(pts(i)[a] * 4) * 4 + std::floor(pts(i)[b] * 4))];
+    for (long c : count) EXPECT_EQ(c, n / 16) << "projection " << a << "," << b;
+  }
+}
+
+TEST(Sampling, GridIncludesBothEnds) {
+  const SamplePoints pts(Sampler::grid, {3, 2, 5}, 0, 0);
+  EXPECT_EQ(pts.size(), 30);
+  EXPECT_EQ(pts(0), (std::array<double, 3>{0, 0, 0}));
+  EXPECT_EQ(pts(29), (std::array<double, 3>{1, 1, 1}));
+  EXPECT_EQ(pts(5 * 2 + 5 + 2), (std::array<double, 3>{0.5, 1, 0.5}));
+}
+
+TEST(Sampling, BadCountsAreRejected) {
+  EXPECT_THROW(SamplePoints(Sampler::sobol, {1, 1, 1}, 0, 1), std::invalid_argument);
+  EXPECT_THROW(SamplePoints(Sampler::grid, {4, 0, 4}, 0, 1), std::invalid_argument);
+  RoaSpec s;
+  s.eps1 = {0.5, -0.5};
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+  s = {};
+  s.d_hat = {0.0, 1.0};
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+  s = {};
+  s.eps2 = {std::nan(""), 1.0};
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+}
+
+TEST(Certified, LevelIsTheSmallestOfItsThreeBounds) {
+  const Config c = scenario("fig8");
+  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  const double delta = 1.0 / c.params.plant.d;
+  EXPECT_DOUBLE_EQ(cert.level_eps, std::numbers::pi * std::numbers::pi / 8);
+  EXPECT_DOUBLE_EQ(cert.level_delta, delta * delta / (2 * c.params.adapt.k_delta));
+  EXPECT_LE(cert.level, std::min({cert.level_eps, cert.level_delta, cert.level_force}));
+  EXPECT_GT(cert.level, 0.99 * std::min({cert.level_eps, cert.level_delta, cert.level_force}));
+  // The witness lies on the bound it names.
+  EXPECT_NEAR(lyapunov(cert.witness[0], cert.witness[1], cert.witness[2], delta, c.params.adapt.k_delta),
+              cert.level_force, 1e-12);
+  std::printf("[ measured ] fig8 c* = %.6g (pi^2/8 = %.6g, delta^2/(2 k_delta) = %.6g, force = %.6g at eps = (%.3f, %.3f) deg, d_hat = %.4f m)\n",
+              cert.level, cert.level_eps, cert.level_delta, cert.level_force, cert.witness[0] * 180 / std::numbers::pi,
+              cert.witness[1] * 180 / std::numbers::pi, 1 / cert.witness[2]);
+}
+
+TEST(Certified, NoPointOfTheSetHasAZeroForceForAnyDesiredRotation) {
+  // Independent route: sample the set and check the sign of f (affine in phi_dot
+  // for fixed state) at both ends of the excitation range [-0.06, 0.06] 1/s; a
+  // sign change would be a zero force inside the set.
+  const Config c = scenario("fig8");
+  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  const double delta = 1.0 / c.params.plant.d, kd = c.params.adapt.k_delta;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double r_eps = std::sqrt(2 * cert.level), r_delta = std::sqrt(2 * cert.level * kd);
+  long inside = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double e1 = r_eps * u(rng), e2 = r_eps * u(rng), dh = delta + r_delta * u(rng);
+    if (!cert.contains(e1, e2, dh, c.params)) continue;
+    ++inside;
+    double f_lo = 0, f_hi = 0;
+    for (double w : {-0.06, 0.06}) {
+      const Errors<double> e{e1, e2, 0.5 * w / dh, 0.0};
+      (w < 0 ? f_lo : f_hi) = force_terms(e, c.params.force).f;
+    }
+    ASSERT_GT(f_lo * f_hi, 0) << "zero force inside the certified set at eps = (" << e1 << ", " << e2
+                              << "), delta_hat = " << dh;
+    ASSERT_GT(dh, 0);
+    ASSERT_LT(std::abs(e1), std::numbers::pi / 2);
+  }
+  EXPECT_GT(inside, 10000);
+  // Just outside, at the witness, the force does vanish for some phi_dot in range.
+  const auto& x = cert.witness;
+  const Errors<double> lo{x[0], x[1], 0.5 * -0.06 / x[2], 0.0}, hi{x[0], x[1], 0.5 * 0.06 / x[2], 0.0};
+  EXPECT_LE(force_terms(lo, c.params.force).f * force_terms(hi, c.params.force).f, 1e-9);
+  (void)kd;
+}
+
+TEST(Certified, TrajectoriesStartingInsideStayClearAndVwNeverIncreases) {
+  Config c = scenario("fig8");
+  c.integrator.horizon = 60;
+  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  const double delta = 1.0 / c.params.plant.d, kd = c.params.adapt.k_delta;
+  const ReducedModel m(c.params);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double r_eps = std::sqrt(2 * cert.level), r_delta = std::sqrt(2 * cert.level * kd);
+  int runs = 0;
+  while (runs < 40) {
+    const double e1 = r_eps * u(rng), e2 = r_eps * u(rng), dh = delta + r_delta * u(rng);
+    if (!cert.contains(e1, e2, dh, c.params)) continue;
+    ++runs;
+    double v_prev = lyapunov(e1, e2, dh, delta, kd), worst_rise = -1;
+    const auto r = integrate(m, ReducedModel::State(e1, e2, dh, 0.0), c.integrator, Backend::cvode,
+                             [&](double, const ReducedModel::State& x) {
+                               const double v = lyapunov(x[0], x[1], x[2], delta, kd);
+                               worst_rise = std::max(worst_rise, v - v_prev);
+                               v_prev = v;
+                             });
+    ASSERT_EQ(r.status, Status::completed) << r.message;
+    // Integration error per sample is O(rtol |x| + atol); V_w is quadratic in x.
+    EXPECT_LT(worst_rise, 10 * (c.integrator.rtol * cert.level + c.integrator.atol));
+    EXPECT_LT(v_prev, cert.level);
+  }
+}
+
+TEST(Classifier, KnownFates) {
+  const Config c = scenario("fig8");
+  RoaSpec spec;
+  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  RoaClassifier cl(c.params, c.integrator, spec, cert);
+  // The paper's first run: inside (43), converges.
+  const RoaRow a = cl.classify(0, 0.0, 0.0, 0.7);
+  EXPECT_TRUE(a.in_43);
+  EXPECT_TRUE(a.fate == Fate::converged || a.fate == Fate::certified) << to_string(a.fate);
+  // eps(0) = (40, 30) deg from d_hat = 0.7 m: inside (43), but f reaches 0 at t = 2.787 s.
+  const double r = std::numbers::pi / 180;
+  const RoaRow b = cl.classify(1, 40 * r, 30 * r, 0.7);
+  EXPECT_TRUE(b.in_43);
+  EXPECT_EQ(b.fate, Fate::singular) << b.reason;
+  EXPECT_NEAR(b.t_end, 2.787, 1e-3);
+  EXPECT_NE(b.reason.find("force_zero"), std::string::npos) << b.reason;
+  // Without the certified stop the paper's first run meets the tolerances and says when.
+  spec.stop_certified = false;
+  RoaClassifier full(c.params, c.integrator, spec, cert);
+  const RoaRow d = full.classify(2, 0.0, 0.0, 0.7);
+  EXPECT_EQ(d.fate, Fate::converged);
+  EXPECT_GT(d.t_converge, 40.0);
+  EXPECT_LT(d.t_converge, 80.0);
+}
+
+TEST(Sweep, RowsDoNotDependOnTheThreadCount) {
+  Config c = scenario("fig8");
+  c.integrator.horizon = 30;
+  RoaSpec spec;
+  spec.n = 300;
+  auto rows_with = [&](int threads) {
+    omp_set_num_threads(threads);
+    RoaSweep sweep(c.params, c.integrator, spec);
+    return sweep.run_chunk(0, spec.n);
+  };
+  const auto one = rows_with(1), two = rows_with(2);
+  ASSERT_EQ(one.size(), two.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].index, static_cast<long>(i));
+    EXPECT_EQ(one[i].fate, two[i].fate);
+    EXPECT_EQ(one[i].t_end, two[i].t_end);
+    EXPECT_EQ(one[i].peak_df, two[i].peak_df);
+  }
+}
+
+TEST(Condition43, IsTheBallOfRadiusPiOverTwo) {
+  EXPECT_TRUE(condition_43(0, 0, 2.0, 2.0));
+  EXPECT_TRUE(condition_43(1.5, 0, 2.0, 2.0));
+  EXPECT_FALSE(condition_43(1.0, 1.3, 2.0, 2.0));
+  EXPECT_FALSE(condition_43(0, 0, 1 / 0.2, 1 / 0.485));  // the paper's second run
+  EXPECT_TRUE(condition_43(0, 0, 1 / 0.7, 1 / 0.485));   // and its first
+}
+
+}  // namespace
+}  // namespace comanip
