@@ -31,7 +31,7 @@ struct RoaOptions {
   long samples = 4096;
   std::uint64_t seed = 1;
   double tol_eps_deg = 0.5, tol_d = 0.02;
-  bool resume = false, no_stop = false;
+  bool resume = false, no_stop = false, ideal_sensing = false;
 };
 
 Range parse_range(const std::string& name, const std::string& s, double scale) {
@@ -82,6 +82,7 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
              {"roa.d_hat", fmt::format("{}:{}", spec.d_hat.lo, spec.d_hat.hi)},
              {"roa.tol_eps_deg", fmt::format("{}", deg(spec.tol_eps))}, {"roa.tol_d", fmt::format("{}", spec.tol_d)},
              {"roa.stop_certified", spec.stop_certified ? "true" : "false"},
+             {"roa.ideal_sensing", spec.ideal_sensing ? "true" : "false"},
              {"certified.level", fmt::format("{}", cert.level)}, {"certified.level_eps", fmt::format("{}", cert.level_eps)},
              {"certified.level_delta", fmt::format("{}", cert.level_delta)},
              {"certified.level_force", fmt::format("{}", cert.level_force)}};
@@ -151,7 +152,9 @@ std::string summary_markdown(const RoaSummary& s, const CertifiedSet& cert, cons
                     cert.level, s.in_certified, pct(s.in_certified, s.total), pct(s.in_certified_converged, s.converged));
   md += fmt::format("- c* = min(pi^2/8 = {:.6g}, delta^2/(2 k_delta) = {:.6g}, min V_w on f = 0: {:.6g})\n",
                     cert.level_eps, cert.level_delta, cert.level_force);
-  md += fmt::format("- counterexamples to (43) (inside (43), not converged): {}\n", s.in_43 - s.in_43_converged);
+  md += fmt::format("- counterexamples to (43) (inside (43), then singular, domain exit or solver failure): {}; "
+                    "inside (43) and undecided at the horizon: {}\n",
+                    s.in_43_failed, s.in_43 - s.in_43_converged - s.in_43_failed);
   for (const auto& r : s.counterexamples)
     md += fmt::format("  - #{}: eps = ({:.3f}, {:.3f}) deg, d_hat = {:.4f} m: {} at t = {:.4g} s ({})\n", r.index,
                       deg(r.eps1), deg(r.eps2), r.d_hat, to_string(r.fate), r.t_end, r.reason);
@@ -215,6 +218,7 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.tol_eps = rad(o.tol_eps_deg);
   spec.tol_d = o.tol_d;
   spec.stop_certified = !o.no_stop;
+  spec.ideal_sensing = o.ideal_sensing;
   RoaSweep sweep(c.params, c.integrator, spec);
   const CertifiedSet& cert = sweep.certified();
   const std::string head = header(c, spec, cert);
@@ -316,6 +320,8 @@ std::function<int()> add_roa(CLI::App& app) {
   sub->add_option("--tol-eps-deg", o->tol_eps_deg, "convergence tolerance on |eps_i| [deg]")->capture_default_str();
   sub->add_option("--tol-d", o->tol_d, "convergence tolerance on |d_hat - d| / d")->capture_default_str();
   sub->add_flag("--no-stop-certified", o->no_stop, "integrate to the horizon even inside the certified set");
+  sub->add_flag("--ideal-sensing", o->ideal_sensing,
+                "the arms know eps exactly, so f = 0 is no singular set (the setting of the paper's proof)");
   sub->add_flag("--resume", o->resume, "continue OUT.partial from an interrupted run with the same settings");
   sub->add_option("--out", o->out, "output CSV")->capture_default_str();
   return [o] { return run_roa_cmd(*o); };

@@ -25,13 +25,15 @@ struct RoaModel : ReducedModel {
   static constexpr std::array<const char*, n_events> event_names{"cos_eps1_zero", "cos_eps2_zero", "delta_hat_zero",
                                                                   "force_zero", "certified_set"};
   double level = -1;  ///< c*; negative: no certified event
+  bool ideal_sensing = false;
 
-  RoaModel(const ModelParams& p, double c) : ReducedModel(p), level(c) {}
+  RoaModel(const ModelParams& p, double c, bool ideal) : ReducedModel(p), level(c), ideal_sensing(ideal) {}
 
   void events(double t, const State& x, std::array<double, n_events>& g) const {
     std::array<double, ReducedModel::n_events> base{};
     ReducedModel::events(t, x, base);
     std::copy(base.begin(), base.end(), g.begin());
+    if (ideal_sensing) g[3] = 1.0;
     g[4] = level > 0 && p.adapt.active(t)
                ? lyapunov(x[eps1], x[eps2], x[delta_hat], 1.0 / p.plant.d, p.adapt.k_delta) - level
                : 1.0;
@@ -120,8 +122,9 @@ bool CertifiedSet::contains(double eps1, double eps2, double delta_hat, const Mo
   return lyapunov(eps1, eps2, delta_hat, 1.0 / p.plant.d, p.adapt.k_delta) < level;
 }
 
-CertifiedSet certified_set(const ModelParams& p, double horizon) {
+CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing) {
   CertifiedSet c;
+  c.ideal_sensing = ideal_sensing;
   const double delta = 1.0 / p.plant.d, kd = p.adapt.k_delta;
   c.level_eps = half_pi * half_pi / 2;
   c.level_delta = delta * delta / (2 * kd);
@@ -152,7 +155,7 @@ CertifiedSet certified_set(const ModelParams& p, double horizon) {
       }
     }
   }
-  if (std::isfinite(best.v)) {
+  if (std::isfinite(best.v) && !ideal_sensing) {
     // Local refinement over (eps1, eps2, v_o, phi_dot) within their bounds.
     nlopt::opt opt(nlopt::LN_BOBYQA, 4);
     opt.set_lower_bounds({-half_pi, -half_pi, vo.lo, w.lo});
@@ -197,7 +200,7 @@ struct RoaClassifier::Impl {
   RoaModel model;
   CvodeStepper<RoaModel> stepper;
   Impl(const ModelParams& pp, const IntegratorOptions& o, const RoaSpec& s, const CertifiedSet& c)
-      : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0), stepper(o) {}
+      : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0, s.ideal_sensing), stepper(o) {}
 };
 
 RoaClassifier::RoaClassifier(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec,
@@ -259,7 +262,9 @@ void RoaSummary::add(const RoaRow& r) {
   in_43_converged += r.in_43 && ok;
   in_certified += r.in_certified;
   in_certified_converged += r.in_certified && ok;
-  if (r.in_43 && !ok && counterexamples.size() < 100) counterexamples.push_back(r);
+  const bool failed = r.fate == Fate::singular || r.fate == Fate::domain_exit || r.fate == Fate::failure;
+  in_43_failed += r.in_43 && failed;
+  if (r.in_43 && failed && counterexamples.size() < 100) counterexamples.push_back(r);
 }
 
 std::array<double, 3> roa_point(const RoaSpec& spec, const SamplePoints& pts, long i) {
@@ -279,7 +284,7 @@ const RoaSpec& validated(const RoaSpec& spec, const ModelParams& p, const Integr
 
 RoaSweep::RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec)
     : spec_(validated(spec, p, opt)),
-      cert_(certified_set(p, opt.horizon)),
+      cert_(certified_set(p, opt.horizon, spec.ideal_sensing)),
       points_(spec.sampler, spec.grid, spec.n, spec.seed) {
   const int threads = std::max(1, omp_get_max_threads());
   for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<RoaClassifier>(p, opt, spec_, cert_));

@@ -51,6 +51,7 @@ struct RoaSpec {
   double tol_eps = 0.01;     ///< convergence tolerance on |eps_i| [rad]
   double tol_d = 0.02;       ///< convergence tolerance on |d_hat - d| / d
   bool stop_certified = true;  ///< stop a trajectory once it enters the certified set
+  bool ideal_sensing = false;  ///< arms know eps exactly: f = 0 is no singular set (the paper's proof of (43))
   long size() const;
   void validate() const;     ///< throws std::invalid_argument naming the field
 };
@@ -72,6 +73,7 @@ struct RoaRow {
 };
 
 struct CertifiedSet {
+  bool ideal_sensing = false;  ///< the f = 0 bound is left out
   double level = 0;        ///< c*
   double level_eps = 0;    ///< pi^2/8
   double level_delta = 0;  ///< delta^2 / (2 k_delta)
@@ -84,7 +86,7 @@ struct CertifiedSet {
 bool condition_43(double eps1, double eps2, double delta_hat, double delta);
 
 /// c* for these parameters and the motion's range over [t_on, horizon].
-CertifiedSet certified_set(const ModelParams& p, double horizon);
+CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing = false);
 
 /// Classifies one trajectory. Reuses the caller's solver memory (one per thread).
 class RoaClassifier {
@@ -103,8 +105,8 @@ class RoaClassifier {
 struct RoaSummary {
   long total = 0;
   std::array<long, 6> by_fate{};
-  long in_43 = 0, in_43_converged = 0, converged = 0, in_certified = 0, in_certified_converged = 0;
-  std::vector<RoaRow> counterexamples;  ///< in (43) but not converged (first 100)
+  long in_43 = 0, in_43_converged = 0, in_43_failed = 0, converged = 0, in_certified = 0, in_certified_converged = 0;
+  std::vector<RoaRow> counterexamples;  ///< in (43) and singular, domain_exit or failure (first 100)
   void add(const RoaRow& r);
 };
 
