@@ -13,26 +13,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plotting import read_text as read  # noqa: E402
+
 DEG = 180.0 / np.pi
 CURVE_STYLE = {"force_deviation": ("k", "-", "e_f = f + f^d = 0"),
                "df1": ("tab:blue", "--", "df1 = 0"),
                "df2": ("tab:red", ":", "df2 = 0")}
-
-
-def read(path):
-    """(metadata dict, header list, rows as list of string lists) of a comanip CSV."""
-    meta, header, rows = {}, None, []
-    with open(path) as f:
-        for line in f:
-            line = line.rstrip("\n")
-            if line.startswith("# "):
-                k, _, v = line[2:].partition(": ")
-                meta[k] = v
-            elif header is None:
-                header = line.split(",")
-            elif line:
-                rows.append(line.split(","))
-    return meta, header, rows
 
 
 def numeric(header, rows, skip=()):

@@ -14,8 +14,8 @@ import numpy as np  # noqa: E402
 DEG = 180.0 / np.pi
 
 
-def read(path):
-    """(metadata dict, {column: numpy array}) of a comanip CSV."""
+def read_text(path):
+    """(metadata dict, header list, rows as lists of strings) of a comanip CSV."""
     meta, header, rows = {}, None, []
     with open(path) as f:
         for line in f:
@@ -26,8 +26,14 @@ def read(path):
             elif header is None:
                 header = line.split(",")
             elif line:
-                rows.append([float(x) for x in line.split(",")])
-    data = np.array(rows) if rows else np.zeros((0, len(header)))
+                rows.append(line.split(","))
+    return meta, header, rows
+
+
+def read(path):
+    """(metadata dict, {column: numpy array}) of a numeric comanip CSV."""
+    meta, header, rows = read_text(path)
+    data = np.array([[float(x) for x in r] for r in rows]) if rows else np.zeros((0, len(header)))
     return meta, {c: data[:, i] for i, c in enumerate(header)}
 
 

@@ -10,18 +10,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from plotting import read_text  # noqa: E402
+
 out = sys.argv[1]
 
 
 def load(path):
-    meta, rows = {}, []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("# "):
-                k, _, v = line[2:].rstrip("\n").partition(": ")
-                meta[k] = v
-            elif not line.startswith("index"):
-                rows.append(line.rstrip("\n").split(","))
+    meta, _, rows = read_text(path)
     return meta, rows
 
 

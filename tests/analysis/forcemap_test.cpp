@@ -4,6 +4,8 @@
 // (45), the closed-form gain split against a scan, and grid validation.
 #include <gtest/gtest.h>
 
+#include "problems/messages.hpp"
+
 #include <cmath>
 #include <algorithm>
 #include <array>
@@ -25,15 +27,7 @@ namespace {
 
 constexpr double machine_eps = std::numeric_limits<double>::epsilon();
 
-template <class F>
-std::string message_of(F f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "no exception";
-}
+using testing::message_of;
 
 ForceMapSpec small_spec(double v, double w, double fd) {
   ForceMapSpec s;

@@ -2,6 +2,8 @@
 // and every bad input is std::invalid_argument naming the key.
 #include <gtest/gtest.h>
 
+#include "problems/messages.hpp"
+
 #include <cmath>
 #include <limits>
 #include <string>
@@ -12,15 +14,7 @@
 namespace comanip {
 namespace {
 
-template <class F>
-std::string message_of(F f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "no exception";
-}
+using testing::message_of;
 
 const ConfigKey& key(const std::string& name) {
   for (const auto& k : config_keys())

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "problems/messages.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -8,15 +10,7 @@
 namespace comanip {
 namespace {
 
-template <class F>
-std::string message_of(F f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "no exception";
-}
+using testing::message_of;
 
 TEST(Parameters, DefaultsValidate) { EXPECT_NO_THROW(ModelParams{}.validate()); }
 
