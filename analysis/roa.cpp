@@ -83,6 +83,7 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
              {"roa.tol_eps_deg", fmt::format("{}", deg(spec.tol_eps))}, {"roa.tol_d", fmt::format("{}", spec.tol_d)},
              {"roa.stop_certified", spec.stop_certified ? "true" : "false"},
              {"roa.ideal_sensing", spec.ideal_sensing ? "true" : "false"},
+             {"roa.integrator", to_string(spec.backend)},
              {"certified.level", fmt::format("{}", cert.level)}, {"certified.level_eps", fmt::format("{}", cert.level_eps)},
              {"certified.level_delta", fmt::format("{}", cert.level_delta)},
              {"certified.level_force", fmt::format("{}", cert.level_force)}};
@@ -219,6 +220,7 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.tol_d = o.tol_d;
   spec.stop_certified = !o.no_stop;
   spec.ideal_sensing = o.ideal_sensing;
+  spec.backend = c.backend;  // --set run.integrator=odeint for the fast path
   RoaSweep sweep(c.params, c.integrator, spec);
   const CertifiedSet& cert = sweep.certified();
   const std::string head = header(c, spec, cert);

@@ -16,6 +16,7 @@ packages=(
   libbenchmark-dev       # Google Benchmark (bench/)
   libopenmpi-dev openmpi-bin  # MPI build option
   python3 python3-matplotlib python3-numpy  # plots
+  python3-scipy          # bench/peers.py: SciPy peers of the benchmarks
 )
 
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi

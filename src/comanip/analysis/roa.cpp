@@ -7,6 +7,7 @@
 #include <nlopt.hpp>
 #include <numbers>
 #include <omp.h>
+#include <optional>
 #include <stdexcept>
 
 #include "comanip/integrate/integrate.hpp"
@@ -198,9 +199,13 @@ struct RoaClassifier::Impl {
   RoaSpec spec;
   CertifiedSet cert;
   RoaModel model;
-  CvodeStepper<RoaModel> stepper;
+  std::optional<CvodeStepper<RoaModel>> cvode;
+  std::optional<OdeintStepper<RoaModel>> odeint;
   Impl(const ModelParams& pp, const IntegratorOptions& o, const RoaSpec& s, const CertifiedSet& c)
-      : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0, s.ideal_sensing), stepper(o) {}
+      : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0, s.ideal_sensing) {
+    if (s.backend == Backend::cvode) cvode.emplace(o);
+    else odeint.emplace(o);
+  }
 };
 
 RoaClassifier::RoaClassifier(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec,
@@ -236,8 +241,8 @@ RoaRow RoaClassifier::classify(long index, double eps1, double eps2, double d_ha
              std::abs(1.0 / x[2] - m.p.plant.d) <= m.spec.tol_d * m.p.plant.d;
     if (!inside) last_out = t;
   };
-  const auto r = run(static_cast<const RoaModel&>(m.model), m.stepper,
-                     ReducedModel::initial_state({eps1, eps2, d_hat, 0.0}), m.opt, observe);
+  const auto x0 = ReducedModel::initial_state({eps1, eps2, d_hat, 0.0});
+  const auto r = m.cvode ? run(m.model, *m.cvode, x0, m.opt, observe) : run(m.model, *m.odeint, x0, m.opt, observe);
   row.t_end = r.t_end;
   switch (r.status) {
     case Status::completed:

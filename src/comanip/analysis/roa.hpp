@@ -52,6 +52,7 @@ struct RoaSpec {
   double tol_d = 0.02;       ///< convergence tolerance on |d_hat - d| / d
   bool stop_certified = true;  ///< stop a trajectory once it enters the certified set
   bool ideal_sensing = false;  ///< arms know eps exactly: f = 0 is no singular set (the paper's proof of (43))
+  Backend backend = Backend::cvode;  ///< odeint is the fast path (bench/), cvode the reference
   long size() const;
   void validate() const;     ///< throws std::invalid_argument naming the field
 };
