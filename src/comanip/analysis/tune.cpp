@@ -1,0 +1,647 @@
+#include "comanip/analysis/tune.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+#include <nlopt.hpp>
+#include <omp.h>
+#include <mutex>
+#include <random>
+#include <stdexcept>
+
+#include "comanip/analysis/roa.hpp"
+#include "comanip/integrate/integrate.hpp"
+#include "comanip/simulate.hpp"
+#include "comanip/model/experiment.hpp"
+#include "comanip/model/lyapunov.hpp"
+#include "comanip/model/reduced.hpp"
+
+namespace comanip {
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+constexpr double g_cap = 1e6;  // constraint values are clamped here: finite for NLopt
+
+struct AlgorithmInfo {
+  const char* name;
+  nlopt::algorithm id;
+  bool global, native;
+};
+
+const std::vector<AlgorithmInfo>& algorithms() {
+  static const std::vector<AlgorithmInfo> a{
+      {"direct-l", nlopt::GN_DIRECT_L, true, false}, {"crs2", nlopt::GN_CRS2_LM, true, false},
+      {"isres", nlopt::GN_ISRES, true, true},        {"mlsl", nlopt::G_MLSL_LDS, true, false},
+      {"bobyqa", nlopt::LN_BOBYQA, false, false},    {"cobyla", nlopt::LN_COBYLA, false, true},
+      {"sbplx", nlopt::LN_SBPLX, false, false}};
+  return a;
+}
+
+const AlgorithmInfo* find_algorithm(const std::string& name) {
+  for (const auto& a : algorithms())
+    if (name == a.name) return &a;
+  return nullptr;
+}
+
+double clamp_g(double g) { return std::isfinite(g) ? std::clamp(g, -g_cap, g_cap) : g_cap; }
+
+double logistic(double x) { return x >= 0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x)); }
+
+struct Scenario {
+  double d, d_hat0;
+};
+
+}  // namespace
+
+const char* to_string(Gain g) {
+  switch (g) {
+    case Gain::k_eps1: return "k_eps1";
+    case Gain::k_eps2: return "k_eps2";
+    case Gain::k_delta: return "k_delta";
+    case Gain::k_p: return "k_p";
+    case Gain::excitation: return "excitation";
+  }
+  return "?";
+}
+
+Gain gain_from_string(const std::string& s) {
+  for (int i = 0; i < n_gains; ++i)
+    if (s == to_string(static_cast<Gain>(i))) return static_cast<Gain>(i);
+  throw std::invalid_argument(
+      fmt::format("unknown gain '{}' (known: k_eps1, k_eps2, k_delta, k_p, excitation)", s));
+}
+
+GainValues gains_of(const ModelParams& p) {
+  return {p.adapt.k_eps1, p.adapt.k_eps2, p.adapt.k_delta, p.force.k_p1, p.motion.phi_dot.amplitude};
+}
+
+ModelParams with_gains(ModelParams p, const GainValues& g) {
+  p.adapt.k_eps1 = g[0];
+  p.adapt.k_eps2 = g[1];
+  p.adapt.k_delta = g[2];
+  // k_p scales both arms' force gains and keeps their ratio (k_p2 = k_p1 when they are equal).
+  p.force.k_p2 = p.force.k_p1 > 0 ? p.force.k_p2 * (g[3] / p.force.k_p1) : g[3];
+  p.force.k_p1 = g[3];
+  p.motion.phi_dot.amplitude = g[4];
+  return p;
+}
+
+std::vector<std::string> tune_algorithms() {
+  std::vector<std::string> v;
+  for (const auto& a : algorithms()) v.push_back(a.name);
+  return v;
+}
+
+bool native_constraints(const std::string& algorithm) {
+  const auto* a = find_algorithm(algorithm);
+  return a && a->native;
+}
+
+int TuneSpec::n_free() const {
+  int n = 0;
+  for (int i = 0; i < n_gains; ++i) n += free[i] && !(tie_k_eps && i == 1);
+  return n;
+}
+
+void TuneSpec::validate() const {
+  auto known = [] {
+    std::string s;
+    for (const auto& a : algorithms()) {
+      if (!s.empty()) s += ", ";
+      s += a.name;
+    }
+    return s;
+  };
+  const auto* a = find_algorithm(algorithm);
+  if (!a) throw std::invalid_argument(fmt::format("unknown algorithm '{}' (known: {})", algorithm, known()));
+  const auto* l = find_algorithm(local);
+  if (!l || l->global)
+    throw std::invalid_argument(fmt::format("unknown local algorithm '{}' (known: bobyqa, cobyla, sbplx)", local));
+  if (max_evals <= 0 || max_evals > 10'000'000)
+    throw std::invalid_argument(fmt::format("tune.max_evals must be in 1..10000000, got {}", max_evals));
+  if (starts <= 0 || starts > 10000) throw std::invalid_argument(fmt::format("tune.starts must be in 1..10000, got {}", starts));
+  if (starts > max_evals)
+    throw std::invalid_argument(fmt::format("tune.starts ({}) must not exceed tune.max_evals ({})", starts, max_evals));
+  if (starts > 1 && a->global)
+    throw std::invalid_argument(fmt::format("tune.starts > 1 needs a local algorithm, got {} with {}", starts, algorithm));
+  for (int i = 0; i < n_gains; ++i) {
+    const auto& b = bounds[i];
+    const char* n = to_string(static_cast<Gain>(i));
+    if (!std::isfinite(b.lo) || !std::isfinite(b.hi) || !(b.lo > 0))
+      throw std::invalid_argument(fmt::format("bounds of {} must be finite and > 0, got [{}, {}]", n, b.lo, b.hi));
+    if (b.lo > b.hi) throw std::invalid_argument(fmt::format("lower bound of {} is above its upper bound: [{}, {}]", n, b.lo, b.hi));
+  }
+  if (tie_k_eps && !free[0]) throw std::invalid_argument("tie_k_eps needs k_eps1 free");
+  if (n_free() == 0) throw std::invalid_argument("no gain is free to tune");
+  auto positive = [](const char* n, double v) {
+    if (!std::isfinite(v) || !(v > 0)) throw std::invalid_argument(fmt::format("{} must be finite and > 0, got {}", n, v));
+  };
+  positive("tune.tol", tol);
+  positive("tune.softness", softness);
+  positive("tune.max_df", max_df);
+  positive("tune.max_speed", max_speed);
+  positive("tune.penalty_weight", penalty_weight);
+  positive("tune.failure_penalty", failure_penalty);
+  positive("tune.xtol_rel", xtol_rel);
+  for (double d : robust_d) positive("tune.robust_d", d);
+  for (double r : robust_ratio) positive("tune.robust_ratio", r);
+}
+
+double time_within_for_good(const std::vector<double>& t, const std::vector<double>& rel_err, double tol) {
+  if (t.empty()) return inf;
+  long last_out = -1;
+  for (std::size_t i = 0; i < rel_err.size(); ++i)
+    if (!(rel_err[i] <= tol)) last_out = static_cast<long>(i);
+  if (last_out < 0) return t.front();
+  if (last_out == static_cast<long>(t.size()) - 1) return inf;
+  return t[static_cast<std::size_t>(last_out)];
+}
+
+double merit_of(const TuneMeasures& m, const TuneSpec& spec, double horizon) {
+  double v = m.objective;
+  if (!native_constraints(spec.algorithm))
+    v += spec.penalty_weight * horizon *
+         (std::max(0.0, m.g_force) + std::max(0.0, m.g_speed) + std::max(0.0, m.g_certified));
+  return std::isfinite(v) ? v : spec.failure_penalty * horizon * 2 + spec.penalty_weight * horizon * 3 * g_cap;
+}
+
+struct TuneEvaluator::Impl {
+  ModelParams base;
+  Initial initial;
+  IntegratorOptions opt;
+  TuneSpec spec;
+  std::vector<Scenario> scenarios;
+  std::vector<double> distances;            // the distinct true d, in first-seen order
+  std::vector<std::size_t> distance_of;     // scenario -> index into distances
+  bool needs_certified(const ModelParams& p) const {
+    return spec.certified && p.adapt.active(0.0) && !std::isfinite(p.adapt.t_off);
+  }
+  /// c* for gains g at distance d (0 when none is known or the gains are invalid).
+  double certified_level(const GainValues& g, double d) const {
+    try {
+      ModelParams p = with_gains(base, g);
+      p.plant.d = d;
+      p.validate();
+      return needs_certified(p) ? certified_set(p, opt.horizon).level : 0.0;
+    } catch (const std::exception&) {
+      return 0.0;  // the scenario run reports the invalid gains
+    }
+  }
+  std::vector<std::unique_ptr<CvodeStepper<ReducedModel>>> steppers;  // one per thread
+};
+
+TuneEvaluator::TuneEvaluator(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
+                             const TuneSpec& spec)
+    : impl_(std::make_unique<Impl>()) {
+  base.validate();
+  initial.validate();
+  opt.validate();
+  spec.validate();
+  impl_->base = base;
+  impl_->initial = initial;
+  impl_->opt = opt;
+  impl_->spec = spec;
+  const std::vector<double> ds = spec.robust_d.empty() ? std::vector<double>{base.plant.d} : spec.robust_d;
+  for (double d : ds) {
+    if (spec.robust_ratio.empty()) {
+      impl_->scenarios.push_back({d, initial.d_hat});
+    } else {
+      for (double r : spec.robust_ratio) impl_->scenarios.push_back({d, r * d});
+    }
+  }
+  for (const auto& sc : impl_->scenarios) {
+    const auto it = std::find(impl_->distances.begin(), impl_->distances.end(), sc.d);
+    impl_->distance_of.push_back(static_cast<std::size_t>(it - impl_->distances.begin()));
+    if (it == impl_->distances.end()) impl_->distances.push_back(sc.d);
+  }
+  const int threads = std::max(1, omp_get_max_threads());
+  for (int i = 0; i < threads; ++i) impl_->steppers.push_back(std::make_unique<CvodeStepper<ReducedModel>>(opt));
+}
+
+TuneEvaluator::~TuneEvaluator() = default;
+
+std::size_t TuneEvaluator::n_scenarios() const { return impl_->scenarios.size(); }
+
+TuneMeasures TuneEvaluator::evaluate_scenario(const GainValues& g, std::size_t k, int slot) {
+  return evaluate_scenario(g, k, slot, impl_->certified_level(g, impl_->scenarios.at(k).d));
+}
+
+TuneMeasures TuneEvaluator::evaluate_scenario(const GainValues& g, std::size_t k, int slot, double level) {
+  const Impl& s = *impl_;
+  const Scenario sc = s.scenarios.at(k);
+  const double T = s.opt.horizon;
+  TuneMeasures m;
+  try {
+    for (int i = 0; i < n_gains; ++i)
+      if (!std::isfinite(g[i]) || !(g[i] > 0))
+        throw std::invalid_argument(fmt::format("{} = {} is not a finite positive gain", to_string(static_cast<Gain>(i)), g[i]));
+    ModelParams p = with_gains(s.base, g);
+    p.plant.d = sc.d;
+    p.validate();
+    Initial ini = s.initial;
+    ini.d_hat = sc.d_hat0;
+    ini.validate();
+    const ReducedModel model(p);
+    const double delta = 1.0 / sc.d;
+    std::vector<double> ts, rel;
+    ts.reserve(static_cast<std::size_t>(T / s.opt.dt_out) + 4);
+    rel.reserve(ts.capacity());
+    double sum_eps2 = 0;
+    auto observe = [&](double t, const ReducedModel::State& x) {
+      const auto e = model.errors(t, x);
+      const auto ft = force_terms(e, p.force, p.variants.force);
+      m.peak_df = std::max({m.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
+      const double s1 = std::hypot(e.v_o - e.v_omega_hat, p.force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
+      const double s2 = std::hypot(e.v_o + e.v_omega_hat, p.force.k_p2 * ft.df2);
+      m.peak_speed = std::max({m.peak_speed, s1, s2});
+      ts.push_back(t);
+      rel.push_back(std::abs(1.0 / x[ReducedModel::delta_hat] - sc.d) / sc.d);
+      sum_eps2 += 0.5 * (x[0] * x[0] + x[1] * x[1]);
+    };
+    auto& stepper = *s.steppers.at(static_cast<std::size_t>(slot));
+    const auto r = run(model, stepper, ReducedModel::initial_state(ini), s.opt, observe);
+    if (!std::isfinite(m.peak_df)) m.peak_df = g_cap * s.spec.max_df;
+    if (!std::isfinite(m.peak_speed)) m.peak_speed = g_cap * s.spec.max_speed;
+    m.g_force = clamp_g(m.peak_df / s.spec.max_df - 1);
+    m.g_speed = clamp_g(m.peak_speed / s.spec.max_speed - 1);
+    if (s.needs_certified(p) && level > 0)
+      m.g_certified = clamp_g(lyapunov(ini.eps1, ini.eps2, 1.0 / ini.d_hat, delta, p.adapt.k_delta) / level - 1);
+    if (!r.ok()) {
+      m.failed = true;
+      m.status = to_string(r.status);
+      m.reason = r.message;
+      m.t2 = inf;
+      m.soft = T;
+      m.objective = s.spec.failure_penalty * T * (1 + std::clamp((T - r.t_end) / T, 0.0, 1.0));
+      return m;
+    }
+    m.t2 = time_within_for_good(ts, rel, s.spec.tol);
+    // T_soft: suffix maximum of the smoothed indicator, trapezoid rule.
+    const std::size_t n = ts.size();
+    std::vector<double> ind(n);
+    double run_max = 0;
+    for (std::size_t i = n; i-- > 0;) {
+      run_max = std::max(run_max, logistic((rel[i] / s.spec.tol - 1) / s.spec.softness));
+      ind[i] = run_max;
+    }
+    double soft = 0, iae = 0;
+    for (std::size_t i = 1; i < n; ++i) {
+      const double h = ts[i] - ts[i - 1];
+      soft += 0.5 * h * (ind[i] + ind[i - 1]);
+      iae += 0.5 * h * (rel[i] + rel[i - 1]);
+    }
+    m.soft = soft;
+    m.iae = iae / T;
+    m.rms_eps = n ? std::sqrt(sum_eps2 / static_cast<double>(n)) : 0;
+    const double r_end = n ? rel.back() / s.spec.tol : 0;
+    // Capped below the failure penalty, so a run that fails always ranks below one that does not.
+    m.objective = std::min(soft + T * std::log1p(std::max(0.0, r_end - 1)), 0.999 * s.spec.failure_penalty * T);
+    if (!std::isfinite(m.objective)) {
+      m.failed = true;
+      m.status = "non_finite";
+      m.reason = "objective not finite";
+      m.objective = s.spec.failure_penalty * T * 2;
+    }
+  } catch (const std::exception& e) {
+    m.failed = true;
+    m.status = "invalid";
+    m.reason = e.what();
+    m.t2 = inf;
+    m.soft = T;
+    m.objective = s.spec.failure_penalty * T * 2;
+    m.g_force = clamp_g(m.peak_df / s.spec.max_df - 1);
+    m.g_speed = clamp_g(m.peak_speed / s.spec.max_speed - 1);
+  }
+  return m;
+}
+
+TuneMeasures TuneEvaluator::evaluate(const GainValues& g, bool parallel, int slot) {
+  const std::size_t n = impl_->scenarios.size(), nd = impl_->distances.size();
+  std::vector<TuneMeasures> each(n);
+  std::vector<double> levels(nd);  // c* depends on d and the gains, not on d_hat(0): once per distance
+  if (parallel && n > 1) {
+    const int threads = static_cast<int>(impl_->steppers.size());
+#pragma omp parallel num_threads(threads)
+    {
+#pragma omp for schedule(dynamic, 1)
+      for (long j = 0; j < static_cast<long>(nd); ++j)
+        levels[static_cast<std::size_t>(j)] = impl_->certified_level(g, impl_->distances[static_cast<std::size_t>(j)]);
+#pragma omp for schedule(dynamic, 1)
+      for (long k = 0; k < static_cast<long>(n); ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        each[uk] = evaluate_scenario(g, uk, omp_get_thread_num(), levels[impl_->distance_of[uk]]);
+      }
+    }
+  } else {
+    for (std::size_t j = 0; j < nd; ++j) levels[j] = impl_->certified_level(g, impl_->distances[j]);
+    for (std::size_t k = 0; k < n; ++k) each[k] = evaluate_scenario(g, k, slot, levels[impl_->distance_of[k]]);
+  }
+  TuneMeasures w = each.front();
+  w.reason = w.failed ? fmt::format("scenario 0 (d = {} m, d_hat(0) = {} m): {}", impl_->scenarios[0].d,
+                                    impl_->scenarios[0].d_hat0, w.reason)
+                      : "";
+  for (std::size_t k = 1; k < n; ++k) {
+    const TuneMeasures& m = each[k];
+    w.t2 = std::max(w.t2, m.t2);
+    w.soft = std::max(w.soft, m.soft);
+    w.objective = std::max(w.objective, m.objective);
+    w.iae = std::max(w.iae, m.iae);
+    w.rms_eps = std::max(w.rms_eps, m.rms_eps);
+    w.peak_df = std::max(w.peak_df, m.peak_df);
+    w.peak_speed = std::max(w.peak_speed, m.peak_speed);
+    w.g_force = std::max(w.g_force, m.g_force);
+    w.g_speed = std::max(w.g_speed, m.g_speed);
+    w.g_certified = std::max(w.g_certified, m.g_certified);
+    if (m.failed && !w.failed) {
+      w.failed = true;
+      w.status = m.status;
+      w.reason = fmt::format("scenario {} (d = {} m, d_hat(0) = {} m): {}", k, impl_->scenarios[k].d,
+                             impl_->scenarios[k].d_hat0, m.reason);
+    }
+  }
+  return w;
+}
+
+int TuneEvaluator::slots() const { return static_cast<int>(impl_->steppers.size()); }
+
+namespace {
+
+bool is_feasible(const TuneMeasures& m) {
+  return !m.failed && m.g_force <= 0 && m.g_speed <= 0 && m.g_certified <= 0;
+}
+
+/// Maps the search vector (log10 of the free gains) to all five gains.
+struct Layout {
+  std::vector<int> free_index;
+  GainValues base{};
+  bool tie = false;
+  GainValues gains(const std::vector<double>& x) const {
+    GainValues g = base;
+    for (std::size_t j = 0; j < free_index.size(); ++j) g[free_index[j]] = std::pow(10.0, x[j]);
+    if (tie) g[1] = g[0];
+    return g;
+  }
+};
+
+/// A uniform double in [0, 1) from a 64-bit engine, the same on every platform.
+double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1p-53; }
+
+/// Shared by the starts of a multi-start: counts and the best feasible J, for progress only.
+struct ProgressState {
+  std::mutex mutex;
+  long done = 0, budget = 0;
+  double best = inf;
+  const TuneProgress* report = nullptr;
+  void add(const TuneEval& e) {
+    if (!report || !*report) return;
+    std::lock_guard<std::mutex> lock(mutex);
+    ++done;
+    if (e.feasible) best = std::min(best, e.m.objective);
+    (*report)(done, budget, best);
+  }
+};
+
+struct StartContext {
+  TuneEvaluator* evaluator;
+  const TuneSpec* spec;
+  const Layout* layout;
+  double horizon;
+  bool parallel_scenarios;
+  int slot;
+  long budget;  // this start's share of spec.max_evals
+  ProgressState* progress;
+  std::vector<TuneEval> log;
+  std::vector<double> last_x;
+  TuneMeasures last;
+
+  const TuneMeasures& at(const std::vector<double>& x) {
+    if (!log.empty() && x == last_x) return last;  // objective and constraints at the same point: one run
+    if (static_cast<long>(log.size()) >= budget) throw nlopt::forced_stop();
+    TuneEval e;
+    e.gains = layout->gains(x);
+    e.m = evaluator->evaluate(e.gains, parallel_scenarios, slot);
+    e.merit = merit_of(e.m, *spec, horizon);
+    e.feasible = is_feasible(e.m);
+    log.push_back(e);
+    progress->add(e);
+    last_x = x;
+    last = e.m;
+    return last;
+  }
+};
+
+double objective_cb(const std::vector<double>& x, std::vector<double>& grad, void* data) {
+  auto* c = static_cast<StartContext*>(data);
+  grad.clear();
+  const TuneMeasures& m = c->at(x);
+  return merit_of(m, *c->spec, c->horizon);
+}
+
+template <int Which>
+double constraint_cb(const std::vector<double>& x, std::vector<double>& grad, void* data) {
+  auto* c = static_cast<StartContext*>(data);
+  grad.clear();
+  const TuneMeasures& m = c->at(x);
+  if constexpr (Which == 0) return m.g_force;
+  if constexpr (Which == 1) return m.g_speed;
+  return m.g_certified;
+}
+
+std::string result_name(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS: return "success";
+    case nlopt::STOPVAL_REACHED: return "stopval_reached";
+    case nlopt::FTOL_REACHED: return "ftol_reached";
+    case nlopt::XTOL_REACHED: return "xtol_reached";
+    case nlopt::MAXEVAL_REACHED: return "maxeval_reached";
+    case nlopt::MAXTIME_REACHED: return "maxtime_reached";
+    default: return fmt::format("nlopt_result_{}", static_cast<int>(r));
+  }
+}
+
+std::string run_start(StartContext& ctx, const TuneSpec& spec, const std::vector<double>& lo,
+                      const std::vector<double>& hi, std::vector<double> x, bool seed_rng) {
+  const auto* info = find_algorithm(spec.algorithm);
+  const unsigned n = static_cast<unsigned>(x.size());
+  try {
+    nlopt::opt opt(info->id, n);
+    opt.set_lower_bounds(lo);
+    opt.set_upper_bounds(hi);
+    opt.set_min_objective(objective_cb, &ctx);
+    opt.set_maxeval(static_cast<int>(std::min<long>(ctx.budget, 1'000'000'000)));
+    if (!info->global) {
+      opt.set_xtol_rel(spec.xtol_rel);
+      std::vector<double> step(n);
+      for (unsigned j = 0; j < n; ++j) step[j] = std::max(1e-3, 0.25 * (hi[j] - lo[j]));
+      opt.set_initial_step(step);
+    }
+    if (info->native) {
+      opt.add_inequality_constraint(constraint_cb<0>, &ctx, 1e-9);
+      opt.add_inequality_constraint(constraint_cb<1>, &ctx, 1e-9);
+      if (spec.certified) opt.add_inequality_constraint(constraint_cb<2>, &ctx, 1e-9);
+    }
+    if (info->id == nlopt::G_MLSL_LDS) {
+      nlopt::opt local(find_algorithm(spec.local)->id, n);
+      local.set_xtol_rel(1e-3);
+      local.set_maxeval(static_cast<int>(std::max<long>(10, ctx.budget / 5)));
+      opt.set_local_optimizer(local);
+    }
+    if (seed_rng) nlopt::srand(static_cast<unsigned long>(spec.seed));
+    for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], lo[j], hi[j]);
+    double f = 0;
+    return result_name(opt.optimize(x, f));
+  } catch (const nlopt::forced_stop&) {
+    return "maxeval_reached";
+  } catch (const nlopt::roundoff_limited&) {
+    return "roundoff_limited";
+  } catch (const std::exception& e) {
+    std::string s = "stopped: ";
+    s += e.what();
+    return s;
+  }
+}
+
+}  // namespace
+
+TuneResult tune(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt, const TuneSpec& spec,
+               const TuneProgress& progress) {
+  spec.validate();
+  if (spec.free[4] && base.motion.phi_dot.kind != Signal::Kind::sinusoid)
+    throw std::invalid_argument("tuning the excitation amplitude needs a sinusoidal motion.phi_dot");
+  TuneEvaluator evaluator(base, initial, opt, spec);
+  Layout layout;
+  layout.base = gains_of(base);
+  layout.tie = spec.tie_k_eps;
+  std::vector<double> lo, hi, x0;
+  for (int i = 0; i < n_gains; ++i) {
+    if (!spec.free[i] || (spec.tie_k_eps && i == 1)) continue;
+    layout.free_index.push_back(i);
+    lo.push_back(std::log10(spec.bounds[i].lo));
+    hi.push_back(std::log10(spec.bounds[i].hi));
+    x0.push_back(std::clamp(std::log10(layout.base[i]), lo.back(), hi.back()));
+  }
+  const long S = spec.starts;
+  std::vector<std::vector<double>> starts(static_cast<std::size_t>(S), x0);
+  std::mt19937_64 rng(spec.seed);
+  for (long s = 1; s < S; ++s)
+    for (std::size_t j = 0; j < x0.size(); ++j) starts[s][j] = lo[j] + (hi[j] - lo[j]) * uniform01(rng);
+  ProgressState ps;
+  ps.budget = spec.max_evals;
+  ps.report = &progress;
+  std::vector<StartContext> ctx(static_cast<std::size_t>(S),
+                                StartContext{&evaluator, &spec, &layout, opt.horizon, S == 1, 0, 0, &ps, {}, {}, {}});
+  for (long s = 0; s < S; ++s) ctx[static_cast<std::size_t>(s)].budget = spec.max_evals / S + (s < spec.max_evals % S);
+  std::vector<std::string> reasons(static_cast<std::size_t>(S));
+  if (S == 1) {
+    reasons[0] = run_start(ctx[0], spec, lo, hi, starts[0], true);
+  } else {
+    const int threads = evaluator.slots();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (long s = 0; s < S; ++s) {
+      auto& c = ctx[static_cast<std::size_t>(s)];
+      c.slot = omp_get_thread_num();
+      reasons[static_cast<std::size_t>(s)] = run_start(c, spec, lo, hi, starts[static_cast<std::size_t>(s)], false);
+    }
+  }
+  TuneResult res;
+  res.stop_reasons = reasons;
+  long index = 0;
+  for (long s = 0; s < S; ++s)
+    for (auto& e : ctx[static_cast<std::size_t>(s)].log) {
+      e.index = index++;
+      e.start = s;
+      res.evals.push_back(e);
+    }
+  const TuneEval* best = nullptr;
+  for (const auto& e : res.evals)
+    if (e.feasible && (!best || e.m.objective < best->m.objective)) best = &e;
+  res.found_feasible = best != nullptr;
+  if (!best)
+    for (const auto& e : res.evals)
+      if (!best || e.merit < best->merit) best = &e;
+  if (best) res.best = *best;
+  return res;
+}
+
+std::vector<TuneEval> evaluate_all(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
+                                   const TuneSpec& spec, const std::vector<GainValues>& points) {
+  TuneEvaluator evaluator(base, initial, opt, spec);
+  std::vector<TuneEval> out(points.size());
+  const int threads = evaluator.slots();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (long i = 0; i < static_cast<long>(points.size()); ++i) {
+    TuneEval& e = out[static_cast<std::size_t>(i)];
+    e.index = i;
+    e.gains = points[static_cast<std::size_t>(i)];
+    e.m = evaluator.evaluate(e.gains, false, omp_get_thread_num());
+    e.merit = merit_of(e.m, spec, opt.horizon);
+    e.feasible = is_feasible(e.m);
+  }
+  return out;
+}
+
+std::vector<std::size_t> pareto_front(const std::vector<TuneEval>& evals) {
+  std::vector<std::size_t> cand;
+  for (std::size_t i = 0; i < evals.size(); ++i) {
+    const auto& m = evals[i].m;
+    if (!m.failed && std::isfinite(m.t2) && m.g_speed <= 0 && m.g_certified <= 0) cand.push_back(i);
+  }
+  std::stable_sort(cand.begin(), cand.end(), [&](std::size_t a, std::size_t b) {
+    if (evals[a].m.t2 != evals[b].m.t2) return evals[a].m.t2 < evals[b].m.t2;
+    return evals[a].m.peak_df < evals[b].m.peak_df;
+  });
+  std::vector<std::size_t> front;
+  double best_df = inf;
+  for (std::size_t i : cand)
+    if (evals[i].m.peak_df < best_df) {
+      front.push_back(i);
+      best_df = evals[i].m.peak_df;
+    }
+  return front;
+}
+
+std::vector<TuneCheck> validate_gains(const Config& c0, const GainValues& g, double tol) {
+  Config c = c0;
+  c.params = with_gains(c0.params, g);
+  c.validate();
+  const double d = c.params.plant.d;
+  std::vector<TuneCheck> out;
+  for (ModelKind kind : {ModelKind::reduced, ModelKind::full}) {
+    c.model = kind;
+    const Simulation s = simulate(c);
+    TuneCheck k;
+    k.model = to_string(kind);
+    k.status = to_string(s.status);
+    const std::size_t it = s.table.column("t"), id = s.table.column("d_hat"), i1 = s.table.column("df1"),
+                      i2 = s.table.column("df2");
+    std::vector<double> ts, rel;
+    for (std::size_t r = 0; r < s.table.rows(); ++r) {
+      ts.push_back(s.table.at(r, it));
+      rel.push_back(std::abs(s.table.at(r, id) - d) / d);
+      k.peak_df = std::max({k.peak_df, std::abs(s.table.at(r, i1)), std::abs(s.table.at(r, i2))});
+      k.d_hat_end = s.table.at(r, id);
+    }
+    k.t2 = s.status == Status::completed ? time_within_for_good(ts, rel, tol) : inf;
+    out.push_back(k);
+  }
+  ExperimentOptions eo;
+  eo.lowpass = eo.noise = eo.delay = true;
+  const ExperimentRun e = run_experiment(c.params, c.initial, eo, c.integrator.horizon, c.integrator.dt_out);
+  TuneCheck k;
+  k.model = "experiment";
+  k.status = to_string(e.status);
+  const std::size_t nc = e.columns.size(), id = 3, iff = 5;
+  std::vector<double> ts, rel;
+  for (std::size_t r = 0; r * nc < e.data.size(); ++r) {
+    ts.push_back(e.data[r * nc]);
+    rel.push_back(std::abs(e.data[r * nc + id] - d) / d);
+    k.peak_df = std::max(k.peak_df, std::abs(e.data[r * nc + iff] + c.params.force.f_d));
+    k.d_hat_end = e.data[r * nc + id];
+  }
+  k.t2 = e.status == Status::completed ? time_within_for_good(ts, rel, tol) : inf;
+  out.push_back(k);
+  return out;
+}
+
+}  // namespace comanip
