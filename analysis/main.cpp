@@ -13,6 +13,7 @@ std::function<int()> add_simulate(CLI::App& app);
 std::function<int()> add_roa(CLI::App& app);
 std::function<int()> add_reproduce(CLI::App& app);
 std::function<int()> add_forcemap(CLI::App& app);
+std::function<int()> add_tune(CLI::App& app);
 }
 
 int main(int argc, char** argv) {
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   actions["roa"] = add_roa(app);
   actions["reproduce"] = add_reproduce(app);
   actions["forcemap"] = add_forcemap(app);
+  actions["tune"] = add_tune(app);
   if (argc > 1 && argv[1][0] != '-' && !actions.contains(argv[1])) {
     std::string known;
     for (const auto& [n, a] : actions) {

@@ -1,0 +1,334 @@
+// `comanip tune`: NLopt search of the adaptive law's gains for the fastest
+// convergence of d_hat within force and speed limits (docs/tune.md), or, with
+// --grid, the same measures on a log-spaced grid of gains (a sweep).
+// Writes OUT (every evaluation), OUT-best.csv (best gains and their
+// re-validation next to the config's own gains) and OUT-pareto.csv; all three
+// are probed before any work and renamed into place at the end.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <memory>
+#include <sstream>
+
+#include "comanip/analysis/tune.hpp"
+#include "comanip/io/csv.hpp"
+#include "comanip/version.hpp"
+#include "common.hpp"
+
+namespace comanip::cli {
+namespace {
+
+struct TuneOptions {
+  ConfigOptions config;
+  TuneSpec spec;
+  std::string free = "k_eps1,k_eps2,k_delta";
+  std::vector<std::string> bounds, grid;
+  std::string robust_d, robust_ratio;
+  bool no_certified = false, no_validate = false, quiet = false;
+  std::string out = "tune.csv";
+};
+
+std::string sibling(const std::string& out, const std::string& suffix) {
+  std::filesystem::path p(out);
+  return (p.parent_path() / (p.stem().string() + suffix)).string();
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> v;
+  std::stringstream ss(s);
+  for (std::string part; std::getline(ss, part, sep);) v.push_back(part);
+  return v;
+}
+
+double number(const std::string& field, const std::string& text, const std::string& whole) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size())
+    throw std::invalid_argument(fmt::format("{}: '{}' is not a number (in '{}')", field, text, whole));
+  return v;
+}
+
+std::vector<double> number_list(const std::string& field, const std::string& s) {
+  std::vector<double> v;
+  for (const auto& part : split(s, ',')) v.push_back(number(field, part, s));
+  if (v.empty()) throw std::invalid_argument(fmt::format("{} must be a comma-separated list of numbers, got '{}'", field, s));
+  return v;
+}
+
+/// "k_delta=1:1000" -> (gain, lo, hi[, n]); pieces = 2 for bounds, 3 for grids.
+std::pair<Gain, std::vector<double>> gain_assignment(const std::string& field, const std::string& s, std::size_t pieces) {
+  const auto eq = s.find('=');
+  const std::string form = pieces == 2 ? "GAIN=LO:HI" : "GAIN=LO:HI:N";
+  if (eq == std::string::npos) throw std::invalid_argument(fmt::format("{} must be {}, got '{}'", field, form, s));
+  const Gain g = gain_from_string(s.substr(0, eq));
+  const auto parts = split(s.substr(eq + 1), ':');
+  if (parts.size() != pieces) throw std::invalid_argument(fmt::format("{} must be {}, got '{}'", field, form, s));
+  std::vector<double> v;
+  for (const auto& p : parts) v.push_back(number(field, p, s));
+  return {g, v};
+}
+
+/// The grid of --grid GAIN=LO:HI:N options: log-spaced, Cartesian product, first option slowest.
+std::vector<GainValues> build_grid(const std::vector<std::string>& grid, const GainValues& base, bool tie) {
+  std::vector<GainValues> points{base};
+  for (const auto& s : grid) {
+    const auto [g, v] = gain_assignment("--grid", s, 3);
+    const double lo = v[0], hi = v[1], nd = v[2];
+    const char* name = to_string(g);
+    if (!(lo > 0) || !(hi > 0) || !std::isfinite(lo) || !std::isfinite(hi))
+      throw std::invalid_argument(fmt::format("--grid {}: bounds must be finite and > 0, got {}:{}", name, lo, hi));
+    if (lo > hi) throw std::invalid_argument(fmt::format("--grid {}: lower bound {} is above upper bound {}", name, lo, hi));
+    if (!(nd >= 1) || nd > 100000 || nd != std::floor(nd))
+      throw std::invalid_argument(fmt::format("--grid {}: N must be an integer in 1..100000, got {}", name, nd));
+    const long n = static_cast<long>(nd);
+    if (n == 1 && lo != hi) throw std::invalid_argument(fmt::format("--grid {}: N = 1 needs LO = HI", name));
+    std::vector<GainValues> next;
+    for (const auto& p : points)
+      for (long k = 0; k < n; ++k) {
+        GainValues q = p;
+        const double e = n == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(n - 1);
+        q[static_cast<int>(g)] = k == n - 1 ? hi : std::pow(10.0, std::log10(lo) + e * (std::log10(hi) - std::log10(lo)));
+        if (tie && g == Gain::k_eps1) q[1] = q[0];
+        next.push_back(q);
+      }
+    points = std::move(next);
+    if (points.size() > 1000000) throw std::invalid_argument("--grid: more than 1000000 points");
+  }
+  return points;
+}
+
+std::string join(const std::vector<double>& v) {
+  std::string s;
+  for (double x : v) s += (s.empty() ? "" : ",") + fmt::format("{}", x);
+  return s;
+}
+
+Metadata header(const Config& c, const TuneSpec& s, const TuneOptions& o, const std::string& mode) {
+  std::string free;
+  for (int i = 0; i < n_gains; ++i)
+    if (s.free[i]) free += (free.empty() ? "" : ",") + std::string(to_string(static_cast<Gain>(i)));
+  std::string bounds;
+  for (int i = 0; i < n_gains; ++i) {
+    if (!bounds.empty()) bounds += ' ';
+    bounds += fmt::format("{}={}:{}", to_string(static_cast<Gain>(i)), s.bounds[i].lo, s.bounds[i].hi);
+  }
+  std::string grid;
+  for (const auto& g : o.grid) grid += (grid.empty() ? "" : " ") + g;
+  Metadata m{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "tune"},
+             {"scenario", c.scenario}, {"tune.mode", mode}, {"tune.algorithm", s.algorithm}, {"tune.local", s.local},
+             {"tune.max_evals", std::to_string(s.max_evals)}, {"tune.seed", std::to_string(s.seed)},
+             {"tune.starts", std::to_string(s.starts)}, {"tune.free", free},
+             {"tune.tie_k_eps", s.tie_k_eps ? "true" : "false"}, {"tune.bounds", bounds}, {"tune.grid", grid},
+             {"tune.tol", fmt::format("{}", s.tol)}, {"tune.softness", fmt::format("{}", s.softness)},
+             {"tune.max_df", fmt::format("{}", s.max_df)}, {"tune.max_speed", fmt::format("{}", s.max_speed)},
+             {"tune.certified", s.certified ? "true" : "false"},
+             {"tune.penalty_weight", fmt::format("{}", s.penalty_weight)},
+             {"tune.failure_penalty", fmt::format("{}", s.failure_penalty)},
+             {"tune.robust_d", join(s.robust_d)}, {"tune.robust_ratio", join(s.robust_ratio)},
+             {"tune.xtol_rel", fmt::format("{}", s.xtol_rel)}};
+  for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
+  return m;
+}
+
+std::string csv_text(std::string s) {
+  for (char& ch : s)
+    if (ch == ',' || ch == '\n' || ch == '\r') ch = ';';
+  return s.empty() ? "-" : s;
+}
+
+Table evals_table(const std::vector<TuneEval>& evals) {
+  Table t;
+  t.columns = {"index", "start", "k_eps1", "k_eps2", "k_delta", "k_p", "excitation", "objective", "merit", "t2",
+               "soft", "iae", "rms_eps", "peak_df", "peak_speed", "g_force", "g_speed", "g_certified", "feasible",
+               "failed"};
+  t.units = {"", "", "1/s", "1/s", "", "m/(N s)", "rad/s", "s", "s", "s", "s", "", "rad", "N", "m/s", "", "", "", "",
+             ""};
+  for (const auto& e : evals) {
+    const auto& m = e.m;
+    for (double v : {static_cast<double>(e.index), static_cast<double>(e.start), e.gains[0], e.gains[1], e.gains[2],
+                     e.gains[3], e.gains[4], m.objective, e.merit, m.t2, m.soft, m.iae, m.rms_eps, m.peak_df,
+                     m.peak_speed, m.g_force, m.g_speed, m.g_certified, e.feasible ? 1.0 : 0.0, m.failed ? 1.0 : 0.0})
+      t.data.push_back(v);
+  }
+  return t;
+}
+
+/// to_csv() plus two text columns (status, reason) appended to every row.
+std::string evals_csv(const Metadata& meta, const std::vector<TuneEval>& evals) {
+  const Table t = evals_table(evals);
+  Table head;
+  head.columns = t.columns;
+  head.columns.insert(head.columns.end(), {"status", "reason"});
+  head.units = t.units;
+  head.units.insert(head.units.end(), {"", ""});
+  std::string s = to_csv(meta, head);
+  for (std::size_t r = 0; r < evals.size(); ++r) {
+    for (std::size_t c = 0; c < t.columns.size(); ++c) s += fmt::format("{:.10g},", t.at(r, c));
+    s += csv_text(evals[r].m.status) + "," + csv_text(evals[r].m.reason) + "\n";
+  }
+  return s;
+}
+
+std::string fmt_s(double v) { return std::isfinite(v) ? fmt::format("{:.2f} s", v) : std::string("never"); }
+
+int run_tune_cmd(TuneOptions o) {
+  const Config c = o.config.build();
+  TuneSpec& s = o.spec;
+  s.free.fill(false);
+  for (const auto& name : split(o.free, ',')) s.free[static_cast<int>(gain_from_string(name))] = true;
+  for (const auto& b : o.bounds) {
+    const auto [g, v] = gain_assignment("--bound", b, 2);
+    s.bounds[static_cast<int>(g)] = {v[0], v[1]};
+  }
+  if (!o.robust_d.empty()) s.robust_d = number_list("--robust-d", o.robust_d);
+  if (!o.robust_ratio.empty()) s.robust_ratio = number_list("--robust-ratio", o.robust_ratio);
+  s.certified = !o.no_certified;
+  s.validate();
+  const bool sweep = !o.grid.empty();
+  const std::vector<GainValues> points = sweep ? build_grid(o.grid, gains_of(c.params), s.tie_k_eps) : std::vector<GainValues>{};
+  if (s.free[4] && c.params.motion.phi_dot.kind != Signal::Kind::sinusoid)
+    throw std::invalid_argument("--free excitation needs a sinusoidal motion.phi_dot");
+  const std::string best_path = sibling(o.out, "-best.csv"), pareto_path = sibling(o.out, "-pareto.csv");
+  AtomicFile eval_file(o.out), best_file(best_path), pareto_file(pareto_path);  // fail before any work
+
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = t0;
+  const TuneProgress progress = [&](long done, long budget, double best) {
+    const auto now = std::chrono::steady_clock::now();
+    if (o.quiet || (std::chrono::duration<double>(now - last).count() < 2.0 && done < budget)) return;
+    last = now;
+    fmt::print(stderr, "comanip tune: {}/{} evaluations, best feasible J {}, {:.1f} s elapsed\n", done, budget,
+               std::isfinite(best) ? fmt::format("{:.4g} s", best) : std::string("none yet"),
+               std::chrono::duration<double>(now - t0).count());
+  };
+  TuneResult res;
+  if (sweep) {
+    if (!o.quiet) fmt::print(stderr, "comanip tune: sweep of {} gain points\n", points.size());
+    res.evals = evaluate_all(c.params, c.initial, c.integrator, s, points);
+    for (const auto& e : res.evals)
+      if (e.feasible && (!res.found_feasible || e.m.objective < res.best.m.objective)) {
+        res.best = e;
+        res.found_feasible = true;
+      }
+    if (!res.found_feasible)
+      for (const auto& e : res.evals)
+        if (&e == &res.evals.front() || e.merit < res.best.merit) res.best = e;
+    res.stop_reasons = {"sweep"};
+  } else {
+    if (!o.quiet)
+      fmt::print(stderr, "comanip tune: {} ({} start(s)), budget {} evaluations, {} free gain(s)\n", s.algorithm,
+                 s.starts, s.max_evals, s.n_free());
+    res = tune(c.params, c.initial, c.integrator, s, progress);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  Metadata meta = header(c, s, o, sweep ? "sweep" : "search");
+  std::string reasons;
+  for (const auto& r : res.stop_reasons) reasons += (reasons.empty() ? "" : ";") + r;
+  long failed = 0;
+  for (const auto& e : res.evals) failed += e.m.failed;
+  meta.insert(meta.end(), {{"tune.evaluations", std::to_string(res.evals.size())},
+                           {"tune.failed_evaluations", std::to_string(failed)},
+                           {"tune.found_feasible", res.found_feasible ? "true" : "false"},
+                           {"tune.best_index", std::to_string(res.best.index)},
+                           {"tune.stop_reasons", reasons}});
+  eval_file.write(evals_csv(meta, res.evals));
+
+  // Pareto front of (T_2, peak |df|).
+  std::vector<TuneEval> front;
+  for (std::size_t i : pareto_front(res.evals)) front.push_back(res.evals[i]);
+  pareto_file.write(evals_csv(meta, front));
+
+  // Best gains, re-validated next to the config's own gains.
+  const GainValues base = gains_of(c.params);
+  Table best;
+  best.columns = {"k_eps1", "k_eps2", "k_delta", "k_p", "excitation", "t2", "peak_df", "d_hat_end"};
+  best.units = {"1/s", "1/s", "", "m/(N s)", "rad/s", "s", "N", "m"};
+  struct Row {
+    std::string label, model, status;
+    GainValues g;
+    double t2, df, dh;
+  };
+  std::vector<Row> rows;
+  auto add_rows = [&](const std::string& label, const GainValues& g, const TuneMeasures* m) {
+    if (m) rows.push_back({label, "search", m->status, g, m->t2, m->peak_df, std::nan("")});
+    if (o.no_validate) return;
+    for (const auto& k : validate_gains(c, g, s.tol)) rows.push_back({label, k.model, k.status, g, k.t2, k.peak_df, k.d_hat_end});
+  };
+  add_rows("best", res.best.gains, &res.best.m);
+  add_rows("config", base, nullptr);
+  Table head = best;
+  head.columns.insert(head.columns.begin(), {"label", "model"});
+  head.units.insert(head.units.begin(), {"", ""});
+  head.columns.push_back("status");
+  head.units.push_back("");
+  Metadata bmeta = meta;
+  bmeta.emplace_back("tune.validation", "model search: the tuning measure (worst case over the scenarios); reduced, "
+                                        "full: the config's d and d_hat(0); experiment: 1 kHz emulation with 125 Hz "
+                                        "low-pass, 0.05 N noise, 8 ms delay, seed 1 (peak_df: max |f + f^d|)");
+  std::string text = to_csv(bmeta, head);
+  for (const auto& r : rows)
+    text += fmt::format("{},{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{}\n", r.label, r.model,
+                        r.g[0], r.g[1], r.g[2], r.g[3], r.g[4], r.t2, r.df, r.dh, r.status);
+  best_file.write(text);
+
+  eval_file.commit();
+  pareto_file.commit();
+  best_file.commit();
+
+  const auto& b = res.best;
+  fmt::print("{} evaluations ({} failed) in {:.1f} s; {}\n", res.evals.size(), failed, wall,
+             res.found_feasible ? "best feasible:" : "NO feasible evaluation; least infeasible:");
+  fmt::print("  k_eps1 = {:.5g} 1/s, k_eps2 = {:.5g} 1/s, k_delta = {:.5g}, k_p = {:.5g} m/(N s), excitation = {:.5g} rad/s\n",
+             b.gains[0], b.gains[1], b.gains[2], b.gains[3], b.gains[4]);
+  fmt::print("  J = {:.4g} s, T_2 = {}, peak |df| = {:.4g} N, peak speed = {:.4g} m/s, g_certified = {:.3g}\n",
+             b.m.objective, fmt_s(b.m.t2), b.m.peak_df, b.m.peak_speed, b.m.g_certified);
+  if (!o.no_validate) {
+    fmt::print("  re-validation (T_2, peak |df|, d_hat at the horizon):\n");
+    for (const auto& r : rows)
+      if (r.model != "search")
+        fmt::print("    {:<6} {:<10} T_2 = {:<9} peak |df| = {:<8.4g} d_hat_end = {:.4f} m ({})\n", r.label, r.model,
+                   fmt_s(r.t2), r.df, r.dh, r.status);
+  }
+  if (!o.quiet)
+    fmt::print(stderr, "comanip tune: -> {}, {}, {} ({} Pareto points)\n", o.out, best_path, pareto_path, front.size());
+  return 0;
+}
+
+}  // namespace
+
+std::function<int()> add_tune(CLI::App& app) {
+  auto* sub = app.add_subcommand("tune", "search the adaptive law's gains for the fastest d_hat convergence (NLopt)");
+  auto o = std::make_shared<TuneOptions>();
+  o->config.add_to(*sub, "fig8");
+  auto& s = o->spec;
+  sub->add_option("--algorithm", s.algorithm, "direct-l | crs2 | isres | mlsl | bobyqa | cobyla | sbplx")->capture_default_str();
+  sub->add_option("--local", s.local, "MLSL's local optimiser: bobyqa | cobyla | sbplx")->capture_default_str();
+  sub->add_option("--max-evals", s.max_evals, "evaluation budget (model runs), over all starts")->capture_default_str();
+  sub->add_option("--seed", s.seed, "seed of the stochastic algorithms and of the multi-start points")->capture_default_str();
+  sub->add_option("--starts", s.starts, "local algorithms: starts (the first at the config's gains), run in parallel")
+      ->capture_default_str();
+  sub->add_option("--free", o->free, "gains to search: k_eps1,k_eps2,k_delta,k_p,excitation")->capture_default_str();
+  sub->add_flag("--tie-k-eps", s.tie_k_eps, "k_eps2 follows k_eps1 (one search variable; --grid k_eps1 sets both)");
+  sub->add_option("--bound", o->bounds, "search bounds GAIN=LO:HI, e.g. k_delta=1:1000 (repeatable)");
+  sub->add_option("--grid", o->grid,
+                  "evaluate a log-spaced grid GAIN=LO:HI:N instead of searching (repeatable: Cartesian product)");
+  sub->add_option("--max-df", s.max_df, "limit on the peak force error max |df_i| [N]")->capture_default_str();
+  sub->add_option("--max-speed", s.max_speed, "limit on the peak commanded end-effector speed [m/s]")->capture_default_str();
+  sub->add_option("--tol", s.tol, "convergence band: |d_hat - d| <= tol d")->capture_default_str();
+  sub->add_option("--robust-d", o->robust_d, "robust mode: true distances [m], comma-separated (worst case)");
+  sub->add_option("--robust-ratio", o->robust_ratio, "robust mode: d_hat(0)/d ratios, comma-separated (worst case)");
+  sub->add_flag("--no-certified", o->no_certified, "do not require the start inside the certified set V_w < c*");
+  sub->add_flag("--no-validate", o->no_validate, "skip the re-validation on the reduced, full and experiment models");
+  sub->add_flag("--quiet", o->quiet, "no progress on stderr");
+  sub->add_option("--out", o->out, "CSV of every evaluation (also OUT-best.csv, OUT-pareto.csv)")->capture_default_str();
+  return [o] { return run_tune_cmd(*o); };
+}
+
+}  // namespace comanip::cli
