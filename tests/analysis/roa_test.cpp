@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <random>
 #include <set>
@@ -204,6 +205,52 @@ TEST(Sweep, RowsDoNotDependOnTheThreadCount) {
     EXPECT_EQ(one[i].t_end, two[i].t_end);
     EXPECT_EQ(one[i].peak_df, two[i].peak_df);
   }
+}
+
+// The fast path (odeint, bench/) and the reference (CVODE) classify a sweep the
+// same. The sweep is the ROA study's: every fate occurs (certified, singular by
+// delta_hat -> 0 blow-ups and by f = 0, undecided at a short horizon).
+TEST(Sweep, FastPathClassifiesAsTheReference) {
+  Config c = scenario("fig8");
+  c.integrator.horizon = 60;
+  RoaSpec spec;
+  spec.n = 1024;
+  spec.eps1 = {-85 * std::numbers::pi / 180, 85 * std::numbers::pi / 180};
+  spec.eps2 = spec.eps1;
+  spec.d_hat = {0.097, 2.425};
+  auto rows_with = [&](Backend b) {
+    spec.backend = b;
+    RoaSweep sweep(c.params, c.integrator, spec);
+    return sweep.run_chunk(0, spec.n);
+  };
+  const auto ref = rows_with(Backend::cvode), fast = rows_with(Backend::odeint);
+  ASSERT_EQ(ref.size(), fast.size());
+  std::map<Fate, int> fates;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    EXPECT_EQ(ref[i].fate, fast[i].fate) << "sample " << i << ": " << ref[i].reason << " | " << fast[i].reason;
+    ++fates[ref[i].fate];
+  }
+  EXPECT_GT(fates[Fate::certified], 0);
+  EXPECT_GT(fates[Fate::singular], 0);
+  EXPECT_GT(fates[Fate::undecided], 0);
+}
+
+// A graze: from this start (k_delta = 1) f touches 0 at t = 1.59413 s (both
+// backends at rtol 1e-12 agree) in a dip shallower than odeint's steps at
+// rtol 1e-8; the interior event scan finds it.
+TEST(Classifier, FastPathFindsAGrazingZeroForce) {
+  Config c = scenario("fig8");
+  c.params.adapt.k_delta = 1;
+  c.integrator.horizon = 200;
+  RoaSpec spec;
+  spec.backend = Backend::odeint;
+  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  RoaClassifier cl(c.params, c.integrator, spec, cert);
+  const double r = std::numbers::pi / 180;
+  const RoaRow row = cl.classify(0, -40.292299306 * r, -79.158614534 * r, 0.681104018517);
+  EXPECT_EQ(row.fate, Fate::singular) << row.reason;
+  EXPECT_NEAR(row.t_end, 1.59413, 1e-4);
+  EXPECT_NE(row.reason.find("force_zero"), std::string::npos) << row.reason;
 }
 
 TEST(Condition43, IsTheBallOfRadiusPiOverTwo) {

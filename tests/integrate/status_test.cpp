@@ -169,6 +169,19 @@ TEST(StatusPathsOdeint, UnreachableToleranceIsASolverFailure) {
   EXPECT_EQ(r.status, Status::solver_failure) << r.message;
 }
 
+TEST(StatusPathsOdeint, DipThroughARootWithinOneStepIsFound) {
+  // x' = 1 is integrated exactly, so odeint's steps grow 5x each and one step
+  // spans the dip g < 0 on x in (4, 6) with g > 0 at both of its ends: the
+  // interior points of the dense output must find the root at t = 4.
+  IntegratorOptions o;
+  o.horizon = 10.0;
+  o.dt_out = 10.0;
+  const auto [r, s] = run_recorded(problems::DipInOneStep{}, problems::DipInOneStep::State(0.0), o, Backend::odeint);
+  EXPECT_EQ(r.status, Status::singular_set) << r.message;
+  EXPECT_NEAR(r.t_end, 4.0, 1e-9);
+  EXPECT_LT(r.stats.steps, 10);  // the dip lies within one step: only the scan can see it
+}
+
 TEST_P(StatusPaths, FiniteTimeBlowUp) {
   // x' = x^2, x(0) = 1 has x = 1/(1 - t): the run must stop near t = 1 with a
   // failure status, never `completed`. Near the pole the numerical solution can
@@ -182,6 +195,23 @@ TEST_P(StatusPaths, FiniteTimeBlowUp) {
   EXPECT_LT(r.t_end, 1.0 + 1e-6);
   EXPECT_GT(r.t_end, 0.999);
   for (double t : s.t) EXPECT_LE(t, r.t_end);
+}
+
+TEST_P(StatusPaths, SquareRootApproachToAnEventIsTheSingularSet) {
+  // x = sqrt(1 - t) hits the event x = 0 at t = 1 with x' -> -inf: no step across
+  // the root is ever accepted on odeint (its step underflows), yet the run must
+  // report the singular set, as CVODE's root finder does, not a solver failure.
+  // Near the root x ~ sqrt(1 - t), so a relative error rtol in the path moves the
+  // root by about rtol; allow 1e-6.
+  IntegratorOptions o;
+  o.horizon = 2.0;
+  o.rtol = 1e-8;
+  o.atol = 1e-10;
+  const auto [r, s] = run_recorded(problems::SqrtToZero{}, problems::SqrtToZero::State(1.0), o, GetParam());
+  EXPECT_EQ(r.status, Status::singular_set) << r.message;
+  EXPECT_NE(r.message.find("x_zero"), std::string::npos) << r.message;
+  EXPECT_NEAR(r.t_end, 1.0, 1e-6);
+  expect_ends_at(r, s);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, StatusPaths, ::testing::ValuesIn(kBackends),

@@ -78,6 +78,38 @@ struct Ramp {
   std::array<double, 0> breakpoints() const { return {}; }
 };
 
+/// x' = -1 / (2 x), x(0) = 1: x = sqrt(1 - t) reaches the event x = 0 at t = 1
+/// with an unbounded rate (as delta_hat does on the reduced model's blow-ups).
+struct SqrtToZero {
+  static constexpr int dim = 1;
+  static constexpr int n_events = 1;
+  using State = Eigen::Matrix<double, dim, 1>;
+  template <class T>
+  void rhs(double, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
+    dx[0] = -0.5 / x[0];
+  }
+  void events(double, const State& x, std::array<double, n_events>& g) const { g[0] = x[0]; }
+  static constexpr std::array<const char*, n_events> event_names{"x_zero"};
+  static bool singular(const std::array<bool, n_events>& f) { return f[0]; }
+  std::array<double, 0> breakpoints() const { return {}; }
+};
+
+/// x' = 1: the event g = (x - 5)^2 - 1 is negative on (4, 6) only, a dip that an
+/// integrator with exact steps (the error estimate is 0) crosses within one step.
+struct DipInOneStep {
+  static constexpr int dim = 1;
+  static constexpr int n_events = 1;
+  using State = Eigen::Matrix<double, dim, 1>;
+  template <class T>
+  void rhs(double, const Eigen::Matrix<T, dim, 1>&, Eigen::Matrix<T, dim, 1>& dx) const {
+    dx[0] = T(1.0);
+  }
+  void events(double, const State& x, std::array<double, n_events>& g) const { g[0] = (x[0] - 5) * (x[0] - 5) - 1; }
+  static constexpr std::array<const char*, n_events> event_names{"dip"};
+  static bool singular(const std::array<bool, n_events>& f) { return f[0]; }
+  std::array<double, 0> breakpoints() const { return {}; }
+};
+
 struct BlowUp {
   static constexpr int dim = 1;
   static constexpr int n_events = 1;

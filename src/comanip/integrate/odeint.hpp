@@ -8,8 +8,16 @@
 //     it lives here because odeint's controlled stepper copies uninitialised
 //     Eigen states on construction (GCC -Wmaybe-uninitialized under -Werror);
 //   - outputs and event roots are interpolated within the last accepted step;
-//   - an event is a sign change of g between two accepted steps, located by the
-//     Illinois method on the interpolant.
+//   - an event is a sign change of g between the ends of an accepted step or
+//     between n_scan = 3 interior points of its interpolant (a trajectory that
+//     grazes a root within one long step), located by the Illinois method on
+//     the interpolant;
+//   - at a finite-time blow-up (delta_hat -> 0 with an unbounded rate) no step
+//     across the root is ever accepted: the step shrinks until it underflows.
+//     If the smallest rejected trial step ends across an event's root, or the
+//     tangent x + h f(t, x) does within h = 100 smallest steps (1e-12 t), the
+//     root lies within the solver's time resolution of the current point: it is
+//     reported as that event at the current time, not as a solver failure.
 #include <boost/numeric/odeint.hpp>
 #include <boost/numeric/odeint/external/eigen/eigen_algebra.hpp>
 #include <cmath>
@@ -57,13 +65,31 @@ class OdeintStepper {
         case StepResult::non_finite: return fail(a, Status::non_finite, "state or right-hand side not finite", x, t);
         case StepResult::underflow:
           return fail(a, Status::solver_failure, fmt::format("step size underflow ({:.3g} s)", dt_), x, t);
+        case StepResult::event_underflow:
+          t = t_new_;
+          x = x_new_;
+          a.fired = trial_crossed_;
+          a.kind = Advance<Model>::event;
+          return a;
       }
-      std::array<double, Model::n_events> g_old = g_new_;
+      // Sign changes of g across the step, checked at n_scan interior points of
+      // the interpolant too, so that a shallow dip through a root within one
+      // long step (a grazing trajectory) is not missed.
+      double ta = t_old_;
+      std::array<double, Model::n_events> ga = g_new_, gb{};
       events_at(t_new_, x_new_, g_new_);
       double t_root = std::numeric_limits<double>::infinity();
-      for (int i = 0; i < Model::n_events; ++i) {
-        if (g_old[i] != 0 && (g_new_[i] == 0 || std::signbit(g_old[i]) != std::signbit(g_new_[i])))
-          t_root = std::min(t_root, locate(i, g_old[i], g_new_[i]));
+      for (int k = 1; k <= n_scan + 1; ++k) {
+        const double tb = k == n_scan + 1 ? t_new_ : t_old_ + (t_new_ - t_old_) * k / (n_scan + 1);
+        if (k == n_scan + 1) gb = g_new_;
+        else g_all_at(tb, gb);
+        for (int i = 0; i < Model::n_events; ++i) {
+          if (ga[i] != 0 && (gb[i] == 0 || std::signbit(ga[i]) != std::signbit(gb[i])))
+            t_root = std::min(t_root, locate(i, ta, tb, ga[i], gb[i]));
+        }
+        if (std::isfinite(t_root)) break;
+        ta = tb;
+        ga = gb;
       }
       if (std::isfinite(t_root)) {
         t = t_root;
@@ -72,7 +98,7 @@ class OdeintStepper {
         events_at(t, x, g);
         const double tol = 1e-9;
         for (int i = 0; i < Model::n_events; ++i)
-          a.fired[i] = g_old[i] != 0 && (std::abs(g[i]) <= tol || std::signbit(g_old[i]) != std::signbit(g[i]));
+          a.fired[i] = ga[i] != 0 && (std::abs(g[i]) <= tol || std::signbit(ga[i]) != std::signbit(g[i]));
         a.kind = Advance<Model>::event;
         return a;
       }
@@ -94,7 +120,7 @@ class OdeintStepper {
     model_->events(std::min(t, t_left_), x, g);
   }
 
-  enum class StepResult { accepted, non_finite, underflow };
+  enum class StepResult { accepted, non_finite, underflow, event_underflow };
 
   /// One accepted step from t_new_, never past t_stop_; on failure the last
   /// accepted state stays in x_new_.
@@ -122,9 +148,28 @@ class OdeintStepper {
       }
       ++stats_.error_test_failures;
       dt_ = finite ? dt * std::max(0.2, 0.9 * std::pow(e, -1.0 / 4)) : 0.25 * dt;
-      if (!(dt_ > 1e-14 * std::max(1.0, std::abs(t_new_))))
+      const double dt_min = 1e-14 * std::max(1.0, std::abs(t_new_));
+      if (!(dt_ > dt_min)) {
+        const double reach = 100 * dt_min;  // the tangent's reach: 100 of the smallest steps
+        if (crossed_within(dt, x_try) || crossed_within(reach, x_new_ + reach * dx_new_))
+          return StepResult::event_underflow;
         return finite ? StepResult::underflow : StepResult::non_finite;
+      }
     }
+  }
+
+  /// Does the state x_end at t_new_ + dt lie across an event's root from x_new_?
+  /// Sets trial_crossed_ to the events that do.
+  bool crossed_within(double dt, const State& x_end) {
+    if (!x_end.allFinite()) return false;
+    std::array<double, Model::n_events> g{};
+    events_at(t_new_ + dt, x_end, g);
+    bool any = false;
+    for (int i = 0; i < Model::n_events; ++i) {
+      trial_crossed_[i] = g_new_[i] != 0 && std::isfinite(g[i]) && (g[i] == 0 || std::signbit(g_new_[i]) != std::signbit(g[i]));
+      any = any || trial_crossed_[i];
+    }
+    return any;
   }
 
   void interpolate(double t, State& x) {
@@ -137,22 +182,22 @@ class OdeintStepper {
     }
   }
 
-  double g_at(int i, double t) {
+  void g_all_at(double t, std::array<double, Model::n_events>& g) {
     State x;
     interpolate(t, x);
-    std::array<double, Model::n_events> g{};
     events_at(t, x, g);
-    return g[i];
   }
 
-  /// Root of event i in (t_old_, t_new_] by the Illinois method on the interpolant.
-  double locate(int i, double ga, double gb) {
-    double a = t_old_, b = t_new_;
+  /// Root of event i in (a, b], where g_i(a) = ga and g_i(b) = gb differ in sign,
+  /// by the Illinois method on the interpolant.
+  double locate(int i, double a, double b, double ga, double gb) {
     if (gb == 0) return b;
+    std::array<double, Model::n_events> g{};
     int side = 0;
     for (int it = 0; it < 100 && b - a > 4 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(b)); ++it) {
       const double c = (a * gb - b * ga) / (gb - ga);
-      const double gc = g_at(i, c);
+      g_all_at(c, g);
+      const double gc = g[i];
       if (gc == 0) return c;
       if (std::signbit(gc) == std::signbit(gb)) {
         b = c;
@@ -178,12 +223,14 @@ class OdeintStepper {
     return a;
   }
 
+  static constexpr int n_scan = 3;  ///< interior points per step where the events are checked
   IntegratorOptions opt_;
   Dopri stepper_;
   const Model* model_ = nullptr;
   double t_stop_ = 0, t_left_ = 0, t_old_ = 0, t_new_ = 0, dt_ = 0;
   State x_old_, x_new_, dx_old_, dx_new_;
   std::array<double, Model::n_events> g_new_{};
+  std::array<bool, Model::n_events> trial_crossed_{};  ///< events whose root the last rejected trial step crossed
   Stats stats_;
 };
 
