@@ -1,9 +1,14 @@
 # One thin file per subcommand; each defines add_<name>(CLI::App&) (see main.cpp).
+# The subcommands are a static library so that the CLI fuzz target (fuzz/) can
+# link them with main.cpp compiled without main().
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(comanip_cli ${cli_sources})
-set_target_properties(comanip_cli PROPERTIES OUTPUT_NAME comanip)
-target_link_libraries(comanip_cli PRIVATE comanip::comanip CLI11::CLI11 comanip_warnings)
+list(REMOVE_ITEM cli_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(comanip_commands STATIC ${cli_sources})
+target_link_libraries(comanip_commands PUBLIC comanip::comanip CLI11::CLI11 PRIVATE comanip_warnings)
 if(COMANIP_MPI)
-  target_link_libraries(comanip_cli PRIVATE MPI::MPI_CXX)
-  target_compile_definitions(comanip_cli PRIVATE COMANIP_WITH_MPI)
+  target_link_libraries(comanip_commands PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(comanip_commands PRIVATE COMANIP_WITH_MPI)
 endif()
+add_executable(comanip_cli main.cpp)
+set_target_properties(comanip_cli PROPERTIES OUTPUT_NAME comanip)
+target_link_libraries(comanip_cli PRIVATE comanip_commands comanip_warnings)

@@ -1,5 +1,7 @@
 // The `comanip` program: one subcommand per capability. Exit status: 0 success,
 // 1 a run failed numerically, 2 bad input (one line on stderr, nothing written).
+// The fuzz target fuzz/cli_fuzz.cpp compiles this file with COMANIP_NO_MAIN and
+// calls run_command_line(..., parse_only = true) in-process.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <functional>
@@ -14,10 +16,16 @@ std::function<int()> add_roa(CLI::App& app);
 std::function<int()> add_reproduce(CLI::App& app);
 std::function<int()> add_forcemap(CLI::App& app);
 std::function<int()> add_tune(CLI::App& app);
+
+/// Control characters (a newline inside an argument) would split the one-line error.
+std::string one_line(std::string s) {
+  for (char& ch : s)
+    if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) ch = ' ';
+  return s;
 }
 
-int main(int argc, char** argv) {
-  using namespace comanip::cli;
+/// Parses argv and, unless parse_only, runs the subcommand; returns the exit status.
+int run_command_line(int argc, char** argv, bool parse_only) {
   CLI::App app{"comanip: adaptive cooperative manipulation under uncertain kinematics"};
   app.set_version_flag("--version", fmt::format("comanip {} ({})", comanip::version, comanip::git_revision));
   app.require_subcommand(1);
@@ -33,7 +41,7 @@ int main(int argc, char** argv) {
       if (!known.empty()) known += ", ";
       known += n;
     }
-    fmt::print(stderr, "comanip: error: unknown subcommand '{}' (known: {})\n", argv[1], known);
+    fmt::print(stderr, "comanip: error: unknown subcommand '{}' (known: {})\n", one_line(argv[1]), known);
     return 2;
   }
   try {
@@ -45,17 +53,24 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "comanip: error: {}\n", e.what());
+    fmt::print(stderr, "comanip: error: {}\n", one_line(e.what()));
     return 2;
   }
+  if (parse_only) return 0;
   const std::string name = app.get_subcommands().front()->get_name();
   try {
     return actions.at(name)();
   } catch (const std::invalid_argument& e) {
-    fmt::print(stderr, "comanip {}: error: {}\n", name, e.what());
+    fmt::print(stderr, "comanip {}: error: {}\n", name, one_line(e.what()));
     return 2;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "comanip {}: failed: {}\n", name, e.what());
+    fmt::print(stderr, "comanip {}: failed: {}\n", name, one_line(e.what()));
     return 1;
   }
 }
+
+}  // namespace comanip::cli
+
+#ifndef COMANIP_NO_MAIN
+int main(int argc, char** argv) { return comanip::cli::run_command_line(argc, argv, false); }
+#endif
