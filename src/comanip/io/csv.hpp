@@ -1,7 +1,9 @@
 #pragma once
 // CSV output: `# key: value` metadata lines, one header row, then data.
 // Files are written under a temporary name in the target directory and renamed
-// on commit(), so the final name never holds a truncated file.
+// on commit(), so the final name never holds a truncated file. SIGINT, SIGTERM
+// and SIGHUP (where their disposition is the default) remove the temporary
+// files still open and then terminate the process as the signal would have.
 #include <cstdio>
 #include <string>
 #include <utility>
@@ -26,6 +28,7 @@ class AtomicFile {
   std::string path_, tmp_;
   std::FILE* f_ = nullptr;
   bool ok_ = true;
+  int slot_ = -1;  ///< registration of tmp_ for removal on a terminating signal
 };
 
 /// A table of doubles with named columns and units.
