@@ -75,4 +75,14 @@ for kd in 33 100 1000; do
 done
 # 5. Pareto front of T_2 against peak |df|: a 31 x 31 grid over (k_eps, k_delta).
 tune pareto-grid --grid k_eps1=0.02:20:31 --grid k_delta=1:1000:31 --tie-k-eps --no-validate
+# 6. Is the k_delta bound what limits T_2? The nominal search with k_delta up to 1e5.
+tune wide-kdelta --algorithm sbplx --max-evals "$budget" --bound k_delta=1:100000 --bound k_eps1=0.02:200 \
+  --bound k_eps2=0.02:200
+# Where the sampled-data emulation stops following the continuous model: k_delta with
+# k_eps = 0.052 sqrt(k_delta) (the optimum ratio of the k_eps sweep), re-validated.
+for kd in 1000 3000 10000 30000 100000; do
+  ke=$(awk "BEGIN{printf \"%.4g\", 0.052*sqrt($kd)}")
+  "$bin" tune --quiet --grid "k_eps1=$ke:$ke:1" --grid "k_eps2=$ke:$ke:1" --grid "k_delta=$kd:$kd:1" \
+    --no-certified --out "$out/kdelta-$kd.csv" > "$out/kdelta-$kd.txt"
+done
 /usr/bin/python3 "$here/report.py" "$out"
