@@ -140,7 +140,8 @@ const ConfigKey& find_key(const std::string& key) {
 }
 
 void walk(Config& c, const toml::table& t, const std::string& prefix, const std::string& source) {
-  for (const auto& [k, node] : t) {
+  for (const auto& [k, n] : t) {
+    const toml::node& node = n;  // a plain reference: clang 14 cannot capture a structured binding
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     const auto where = [&] {
       const auto& s = node.source().begin;
