@@ -17,6 +17,7 @@ packages=(
   libopenmpi-dev openmpi-bin  # MPI build option
   python3 python3-matplotlib python3-numpy  # plots
   python3-scipy          # bench/peers.py: SciPy peers of the benchmarks
+  clang libclang-rt-14-dev libomp-dev  # fuzz/ (scripts/fuzz.sh): clang, its libFuzzer runtime and OpenMP
 )
 
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
