@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -16,6 +18,7 @@
 #include "comanip/analysis/tune.hpp"
 #include "comanip/io/scenarios.hpp"
 #include "comanip/simulate.hpp"
+#include "comanip/studies/study.hpp"
 #include "problems/messages.hpp"
 
 namespace comanip {
@@ -350,6 +353,22 @@ TEST(TuneGains, KpKeepsTheArmsRatio) {
   EXPECT_DOUBLE_EQ(q.force.k_p1, 3 * p.force.k_p1);
   EXPECT_DOUBLE_EQ(q.force.k_p2, 6 * p.force.k_p1);
   EXPECT_EQ(gains_of(with_gains(p, gains_of(p))), gains_of(p));
+}
+
+TEST(TuneStudy, TuneEntriesLoadAndBadOnesNameTheKey) {
+  const auto dir = std::filesystem::temp_directory_path() / "comanip_tune_study_test";
+  std::filesystem::create_directories(dir);
+  auto load = [&](const std::string& body) {
+    const auto f = dir / "t.toml";
+    std::ofstream(f) << "title = \"t\"\n[[tune]]\nname = \"a\"\nscenario = \"fig8\"\n" << body;
+    return message_of([&] { studies::load_study(f.string()); });
+  };
+  EXPECT_EQ(load("algorithm = \"sbplx\"\nfree = [\"k_delta\"]\nsweep_k_eps = [0.1, 1.0]\n"), "no exception");
+  EXPECT_NE(load("budget = 3\n").find("unknown tune key 'budget'"), std::string::npos);
+  EXPECT_NE(load("algorithm = \"newton\"\n").find("unknown algorithm 'newton'"), std::string::npos);
+  EXPECT_NE(load("free = [\"k_gamma\"]\n").find("unknown gain 'k_gamma'"), std::string::npos);
+  EXPECT_NE(load("sweep_k_eps = [0.1, -1.0]\n").find("sweep_k_eps"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -259,6 +259,131 @@ std::map<std::string, double> sweep_metrics(const Table& t, const ForceSweep& s)
   return m;
 }
 
+TuneRun read_tune(const Where& w, const toml::table& t) {
+  TuneRun r;
+  r.name = get_string(w, t, "name", "", true);
+  r.label = get_string(w, t, "label", r.name);
+  try {
+    r.config = scenario(get_string(w, t, "scenario", "", true));
+  } catch (const std::invalid_argument& e) {
+    fail(w, t, e.what());
+  }
+  TuneSpec& s = r.spec;
+  s.algorithm = get_string(w, t, "algorithm", s.algorithm);
+  s.max_evals = static_cast<long>(get_number(w, t, "max_evals", static_cast<double>(s.max_evals)));
+  s.seed = static_cast<std::uint64_t>(get_number(w, t, "seed", static_cast<double>(s.seed)));
+  s.starts = static_cast<long>(get_number(w, t, "starts", static_cast<double>(s.starts)));
+  s.max_df = get_number(w, t, "max_df", s.max_df);
+  s.max_speed = get_number(w, t, "max_speed", s.max_speed);
+  s.certified = get_bool(w, t, "certified", s.certified);
+  for (const auto& [k, n] : t) {
+    const std::string key(k.str());
+    if (key == "config") {
+      if (const auto* ct = n.as_table()) apply_config(w, r.config, *ct, "");
+      else fail(w, n, "config must be a table");
+    } else if (key == "free") {
+      const auto* a = n.as_array();
+      if (!a) fail(w, n, "free must be an array of gain names");
+      s.free.fill(false);
+      for (const auto& e : *a) {
+        const auto str = e.value<std::string>();
+        if (!str) fail(w, e, "free must be an array of gain names");
+        try {
+          s.free[static_cast<int>(gain_from_string(*str))] = true;
+        } catch (const std::invalid_argument& ex) {
+          fail(w, e, ex.what());
+        }
+      }
+    } else if (key == "sweep_k_eps") {
+      r.sweep_k_eps = number_array(w, n, key);
+    } else if (key != "name" && key != "label" && key != "scenario" && key != "algorithm" && key != "max_evals" &&
+               key != "seed" && key != "starts" && key != "max_df" && key != "max_speed" && key != "certified") {
+      fail(w, n, fmt::format("unknown tune key '{}'", key));
+    }
+  }
+  try {
+    r.config.validate();
+    s.validate();
+    for (double k : r.sweep_k_eps)
+      if (!(k > 0) || !std::isfinite(k)) throw std::invalid_argument(fmt::format("sweep_k_eps values must be > 0, got {}", k));
+  } catch (const std::invalid_argument& e) {
+    fail(w, t, fmt::format("tune '{}': {}", r.name, e.what()));
+  }
+  return r;
+}
+
+/// A search (or a k_eps sweep): every evaluation as a table; the best gains, their
+/// re-validation and the config's gains' re-validation as metrics.
+Output run_tune(const TuneRun& tr, std::map<std::string, double>& m) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Config& c = tr.config;
+  TuneResult res;
+  if (tr.sweep_k_eps.empty()) {
+    res = tune(c.params, c.initial, c.integrator, tr.spec);
+  } else {
+    std::vector<GainValues> pts;
+    for (double k : tr.sweep_k_eps) {
+      GainValues g = gains_of(c.params);
+      g[0] = g[1] = k;
+      pts.push_back(g);
+    }
+    res.evals = evaluate_all(c.params, c.initial, c.integrator, tr.spec, pts);
+    for (const auto& e : res.evals)
+      if (e.feasible && (!res.found_feasible || e.m.objective < res.best.m.objective)) {
+        res.best = e;
+        res.found_feasible = true;
+      }
+  }
+  Output o;
+  o.name = tr.name;
+  o.label = tr.label;
+  o.meta = {{"comanip_version", version}, {"git_revision", git_revision}, {"tune", tr.name}, {"label", tr.label},
+            {"scenario", c.scenario}, {"tune.mode", tr.sweep_k_eps.empty() ? "search" : "sweep"},
+            {"tune.algorithm", tr.spec.algorithm}, {"tune.max_evals", std::to_string(tr.spec.max_evals)},
+            {"tune.seed", std::to_string(tr.spec.seed)}, {"tune.starts", std::to_string(tr.spec.starts)},
+            {"tune.max_df", fmt::format("{}", tr.spec.max_df)}, {"tune.max_speed", fmt::format("{}", tr.spec.max_speed)},
+            {"tune.certified", tr.spec.certified ? "true" : "false"}};
+  for (const auto& [k, v, u] : describe(c)) o.meta.emplace_back(k, v);
+  o.table.columns = {"index", "start", "k_eps1", "k_eps2", "k_delta", "objective", "t2", "peak_df", "peak_speed",
+                     "rms_eps", "feasible", "failed"};
+  o.table.units = {"", "", "1/s", "1/s", "", "s", "s", "N", "m/s", "rad", "", ""};
+  for (const auto& e : res.evals)
+    for (double v : {static_cast<double>(e.index), static_cast<double>(e.start), e.gains[0], e.gains[1], e.gains[2],
+                     e.m.objective, e.m.t2, e.m.peak_df, e.m.peak_speed, e.m.rms_eps, e.feasible ? 1.0 : 0.0,
+                     e.m.failed ? 1.0 : 0.0})
+      o.table.data.push_back(v);
+  const auto finite_or_nan = [](double v) { return std::isfinite(v) ? v : nan; };
+  m["evaluations"] = static_cast<double>(res.evals.size());
+  m["found_feasible"] = res.found_feasible ? 1 : 0;
+  m["best_index"] = static_cast<double>(res.best.index);
+  m["best_J"] = res.best.m.objective;
+  m["best_t2"] = finite_or_nan(res.best.m.t2);
+  m["best_k_eps1"] = res.best.gains[0];
+  m["best_k_eps2"] = res.best.gains[1];
+  m["best_k_delta"] = res.best.gains[2];
+  m["best_peak_df"] = res.best.m.peak_df;
+  for (std::size_t i = 0; i < res.evals.size() && !tr.sweep_k_eps.empty(); ++i) {
+    m[fmt::format("t2_{}", i)] = finite_or_nan(res.evals[i].m.t2);
+    m[fmt::format("rms_eps_mrad_{}", i)] = 1e3 * res.evals[i].m.rms_eps;
+  }
+  if (!res.evals.empty()) {
+    m["start_J"] = res.evals.front().m.objective;
+    m["start_t2"] = finite_or_nan(res.evals.front().m.t2);
+  }
+  if (tr.sweep_k_eps.empty()) {
+    for (const auto& [who, g] : {std::pair<std::string, GainValues>{"best", res.best.gains}, {"config", gains_of(c.params)}})
+      for (const auto& k : validate_gains(c, g, tr.spec.tol)) {
+        m[fmt::format("{}_t2_{}", who, k.model)] = finite_or_nan(k.t2);
+        m[fmt::format("{}_peak_df_{}", who, k.model)] = k.peak_df;
+        if (k.status != "completed") o.message += fmt::format("{} gains on {}: {}. ", who, k.model, k.status);
+      }
+  }
+  o.meta.emplace_back("tune.evaluations", std::to_string(res.evals.size()));
+  o.meta.emplace_back("status", to_string(o.status));  // the search itself; failed runs are rows with failed = 1
+  o.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return o;
+}
+
 }  // namespace
 
 Study load_study(const std::string& path) {
@@ -277,7 +402,8 @@ Study load_study(const std::string& path) {
   s.report = get_string(w, t, "report");
   for (const auto& [k, node] : t) {
     const std::string key(k.str());
-    if (key != "title" && key != "order" && key != "plot" && key != "report" && key != "run" && key != "sweep" && key != "reference")
+    if (key != "title" && key != "order" && key != "plot" && key != "report" && key != "run" && key != "sweep" && key != "tune" &&
+        key != "reference")
       fail(w, node, fmt::format("unknown study key '{}'", key));
   }
   if (const auto* runs = t["run"].as_array()) {
@@ -333,6 +459,13 @@ Study load_study(const std::string& path) {
       if (f.k_p.empty() || f.points < 1 || !(f.v_o_max >= f.v_o_min))
         fail(w, node, "a sweep needs k_p = [..], points >= 1 and v_o_max >= v_o_min");
       s.sweeps.push_back(std::move(f));
+    }
+  }
+  if (const auto* tunes = t["tune"].as_array()) {
+    for (const auto& node : *tunes) {
+      const auto* tt = node.as_table();
+      if (!tt) fail(w, node, "[[tune]] entries must be tables");
+      s.tunes.push_back(read_tune(w, *tt));
     }
   }
   if (const auto* ref = t["reference"].as_table()) {
@@ -417,6 +550,7 @@ StudyResult evaluate(const Study& s) {
     r.outputs.push_back(run_sweep(sw));
     r.metrics[sw.name] = sweep_metrics(r.outputs.back().table, sw);
   }
+  for (const auto& tr : s.tunes) r.outputs.push_back(run_tune(tr, r.metrics[tr.name]));
   for (const auto& run : s.runs) {
     r.outputs.push_back(run.kind == RunSpec::Kind::experiment ? run_experiment_spec(run) : run_simulation(run));
     Output& o = r.outputs.back();

@@ -11,6 +11,10 @@
 //            [run.experiment]  ExperimentOptions fields (model/experiment.hpp)
 //   [[sweep]] name, label, eps1_deg, eps2_deg, f_d, k_p = [..], v_o_min, v_o_max, points
 //            f(v_o^d) from the closed form (23)/(24) and from FullModel's constraint solve
+//   [[tune]] name, label, scenario, algorithm, max_evals, seed, starts, max_df, max_speed,
+//            certified, free = [..], sweep_k_eps = [..] (a sweep over k_eps1 = k_eps2
+//            instead of a search), [tune.config]: a gain search (analysis/tune.hpp), its
+//            evaluations as the output table, best gains re-validated as metrics
 //   [reference] every = N (keep every N-th row and the last), columns = [..],
 //               [reference.tolerance] column = atol, rtol = r   (|a - b| <= atol + rtol |b|),
 //               skip_above = x (values beyond |x|, e.g. a force at a singular stop, are ill-conditioned)
@@ -19,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "comanip/analysis/tune.hpp"
 #include "comanip/integrate/result.hpp"
 #include "comanip/io/config.hpp"
 #include "comanip/io/csv.hpp"
@@ -43,6 +48,13 @@ struct ForceSweep {
   double plant_d = 0.5;       ///< grasp distance for the full-model cross-check [m]
 };
 
+struct TuneRun {
+  std::string name, label;
+  Config config;
+  TuneSpec spec;
+  std::vector<double> sweep_k_eps;  ///< non-empty: evaluate these k_eps1 = k_eps2 values instead of searching
+};
+
 struct Reference {
   int every = 20;                          ///< keep every N-th row (and the last)
   std::vector<std::string> columns;        ///< columns kept (all runs and sweeps that have them)
@@ -59,6 +71,7 @@ struct Study {
   std::string report;       ///< markdown with {run:metric[:fmt]} placeholders
   std::vector<RunSpec> runs;
   std::vector<ForceSweep> sweeps;
+  std::vector<TuneRun> tunes;
   Reference reference;
 };
 
