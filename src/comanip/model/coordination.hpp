@@ -73,18 +73,20 @@ T xi(const T& eps1, const T& eps2, const ForceControl& fc) {  // (35)
   return (fc.k_p1 * sin(eps1) * c1 + fc.k_p2 * sin(eps2) * c2) / (fc.k_p2 * c2 * c2 + fc.k_p1 * c1 * c1);
 }
 
-/// psi = d * phi_dot_o (33)-(34).
+/// psi = d * phi_dot_o (33)-(34). One sin/cos per angle: xi (35) is formed from
+/// them and sin(eps1 - eps2) = s1 c2 - c1 s2 (the right-hand sides spend most of
+/// their time in trigonometry, bench/ensemble_bench.cpp).
 template <class T>
 T psi(const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
   using std::cos, std::sin;
   const T c1 = cos(e.eps1), c2 = cos(e.eps2), s1 = sin(e.eps1), s2 = sin(e.eps2);
-  const T x = xi(e.eps1, e.eps2, fc);
+  const T D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
+  const T x = (fc.k_p1 * s1 * c1 + fc.k_p2 * s2 * c2) / D;  // (35)
   const T base = (c2 - c1) * e.v_o + (c2 + c1) * e.v_omega_hat;
   if (variant == Variants::Psi::printed)
     return base + x * (s1 - s2) * e.v_o - x * (s1 + s2) * e.v_omega_hat;
-  const T D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
   return base + x * ((s2 - s1) * e.v_o + (s1 + s2) * e.v_omega_hat) +
-         fc.f_d * fc.k_p1 * fc.k_p2 * (c2 - c1) * sin(e.eps1 - e.eps2) / D;
+         fc.f_d * fc.k_p1 * fc.k_p2 * (c2 - c1) * (s1 * c2 - c1 * s2) / D;
 }
 
 /// Object translational velocity along n(c_o) (29).

@@ -1,0 +1,204 @@
+#!/usr/bin/python3
+"""Peers of comanip's trajectory benchmark, measured in one run.
+
+The reduced closed loop (33)-(39) with the fig8 parameters (horizon 60 s) is
+integrated by comanip (CVODE Adams and odeint Dormand-Prince 5(4), timed by
+bench/ensemble_bench) and by SciPy: solve_ivp with RK45, DOP853 and LSODA, and
+scipy.integrate.odeint (ODEPACK LSODA). Every integrator gets the same
+equations, initial state, rtol and atol = rtol / 100.
+
+The right-hand side below is the one of src/comanip/model/reduced.hpp and
+coordination.hpp (psi as derived, (34) in docs/paper-notes.md), written again
+in Python because the peers need it; its parameters are read from the metadata
+of a comanip CSV, and the final states of every peer are checked against
+comanip's, so a difference in the equations cannot go unnoticed.
+
+Prints, and writes to OUT_DIR:
+  peers.csv            time per trajectory of every backend at rtol 1e-8 and
+                       the ratio peer : comanip (how many times faster comanip is)
+  work-precision.csv   error of the final state against a tight-tolerance
+                       reference, and time per trajectory, for every backend
+                       at rtol 1e-4, 1e-6, 1e-8, 1e-10
+Usage: bench/peers.py BUILD_DIR BENCH_BUILD_DIR OUT_DIR
+"""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+from scipy.integrate import odeint, solve_ivp
+
+RTOLS = [1e-4, 1e-6, 1e-8, 1e-10]
+HORIZON = 60.0
+AGREE = 1e-5  # |peer - comanip| at rtol 1e-8: global error ~ 1e3 rtol on this loop
+
+
+def comanip_run(comanip, backend, rtol, extra=()):
+    """comanip simulate's final state and metadata for fig8 at rtol."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "run.csv")
+        subprocess.run([comanip, "simulate", "--scenario", "fig8", "--integrator", backend,
+                        "--set", f"integrator.horizon={HORIZON}", "--set", f"integrator.dt_out={HORIZON}",
+                        "--set", f"integrator.rtol={rtol!r}", "--set", f"integrator.atol={rtol / 100!r}",
+                        "--set", "integrator.max_steps=10000000", *extra, "--out", out],
+                       check=True, stderr=subprocess.DEVNULL)
+        meta, rows = {}, []
+        with open(out) as f:
+            for line in f:
+                if line.startswith("# "):
+                    key, _, value = line[2:].partition(": ")
+                    meta[key] = value.strip()
+                else:
+                    rows.append(line)
+        table = list(csv.DictReader(rows))
+    last = table[-1]
+    if meta["status"] != "completed" or abs(float(last["t"]) - HORIZON) > 1e-9:
+        sys.exit(f"peers: comanip {backend} did not complete: {meta.get('status_message')}")
+    x = np.array([float(last["eps1"]), float(last["eps2"]), float(last["delta_hat"]), float(last["phi_o"])])
+    return meta, x
+
+
+class Reduced:
+    """The reduced closed loop, parameters from comanip's metadata."""
+
+    def __init__(self, m):
+        for key, kind in (("motion.phi_dot.kind", "sinusoid"), ("motion.v_o.kind", "constant")):
+            if m[key] != kind:
+                sys.exit(f"peers: {key} = {m[key]}, expected {kind}")
+        if m["adapt.enabled"] != "true" or float(m["adapt.t_on"]) != 0 or m["adapt.t_off"] != "inf":
+            sys.exit("peers: the adaptive law must be on for all t")
+        g = lambda k: float(m[k])
+        self.delta = 1.0 / g("plant.d")
+        self.kp1, self.kp2, self.fd = g("force.k_p1"), g("force.k_p2"), g("force.f_d")
+        self.ke1, self.ke2, self.kd = g("adapt.k_eps1"), g("adapt.k_eps2"), g("adapt.k_delta")
+        self.w0, self.wa = g("motion.phi_dot.value"), g("motion.phi_dot.amplitude")
+        self.ww, self.wp = g("motion.phi_dot.omega"), math.radians(g("motion.phi_dot.phase_deg"))
+        self.vo = g("motion.v_o.value")
+        self.x0 = [math.radians(g("initial.eps1_deg")), math.radians(g("initial.eps2_deg")),
+                   1.0 / g("initial.d_hat"), math.radians(g("initial.phi_o_deg"))]
+
+    def rhs(self, t, x):
+        e1, e2, dh = x[0], x[1], x[2]
+        c1, s1, c2, s2 = math.cos(e1), math.sin(e1), math.cos(e2), math.sin(e2)
+        vw = 0.5 * (self.w0 + self.wa * math.sin(self.ww * t + self.wp)) / dh  # (17), (32)
+        D = self.kp1 * c1 * c1 + self.kp2 * c2 * c2
+        xi = (self.kp1 * s1 * c1 + self.kp2 * s2 * c2) / D  # (35)
+        psi = ((c2 - c1) * self.vo + (c2 + c1) * vw + xi * ((s2 - s1) * self.vo + (s1 + s2) * vw)
+               + self.fd * self.kp1 * self.kp2 * (c2 - c1) * (s1 * c2 - c1 * s2) / D)  # (34) derived
+        a = (dh - self.delta) * psi  # (39)
+        return [a - self.ke1 * e1, a - self.ke2 * e2, -self.kd * (e1 + e2) * psi, self.delta * psi]
+
+
+def timed(fn, min_time=1.0):
+    """Seconds per call of fn, and its last result, repeating for min_time."""
+    n, t0 = 0, time.perf_counter()
+    while True:
+        r = fn()
+        n += 1
+        dt = time.perf_counter() - t0
+        if dt >= min_time:
+            return dt / n, r
+
+
+def peer_runs(model, rtol):
+    atol = rtol / 100
+    def ivp(method):
+        def go():
+            s = solve_ivp(model.rhs, (0.0, HORIZON), model.x0, method=method, rtol=rtol, atol=atol)
+            if s.status != 0:
+                sys.exit(f"peers: solve_ivp {method} failed: {s.message}")
+            return s.y[:, -1]
+        return go
+    def lsoda_odeint():
+        y = odeint(model.rhs, model.x0, [0.0, HORIZON], rtol=rtol, atol=atol, tfirst=True, mxstep=10**7)
+        return y[-1]
+    return {"scipy RK45": ivp("RK45"), "scipy DOP853": ivp("DOP853"), "scipy LSODA": ivp("LSODA"),
+            "scipy odeint": lsoda_odeint}
+
+
+def bench_times(bench):
+    """comanip's seconds per trajectory by backend and rtol, from ensemble_bench."""
+    out = subprocess.run([bench, "--benchmark_filter=^trajectory/", "--benchmark_format=json",
+                          "--benchmark_min_time=1"], check=True, capture_output=True, text=True).stdout
+    times = {}
+    for b in json.loads(out)["benchmarks"]:
+        name, _, arg = b["name"].rpartition("/rtol_exp:")
+        scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[b["time_unit"]]
+        times[(name.split("/")[1], 10.0 ** -int(arg))] = b["cpu_time"] * scale
+    return times
+
+
+def write_csv(path, header, rows):
+    tmp = path + ".partial"
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def main():
+    if len(sys.argv) != 4:
+        sys.exit(__doc__)
+    comanip = os.path.join(sys.argv[1], "bin", "comanip")
+    bench = os.path.join(sys.argv[2], "bin", "ensemble_bench")
+    out_dir = sys.argv[3]
+    os.makedirs(out_dir, exist_ok=True)
+
+    meta, _ = comanip_run(comanip, "odeint", 1e-8)
+    model = Reduced(meta)
+    # Reference: comanip odeint and SciPy DOP853 at rtol 1e-13 must agree first.
+    _, ref = comanip_run(comanip, "odeint", 1e-13)
+    ref_peer = peer_runs(model, 1e-13)["scipy DOP853"]()
+    ref_gap = np.max(np.abs(ref - ref_peer))
+    print(f"peers: reference (comanip odeint vs SciPy DOP853 at rtol 1e-13) differ by {ref_gap:.2e}", file=sys.stderr)
+    if ref_gap > 1e-9:
+        sys.exit("peers: the references disagree: the equations differ")
+
+    print("peers: timing comanip (ensemble_bench)", file=sys.stderr)
+    times = bench_times(bench)
+    wp = []
+    for rtol in RTOLS:
+        finals = {f"comanip {b}": comanip_run(comanip, b, rtol)[1] for b in ("cvode", "odeint")}
+        row_times = {f"comanip {b}": times[(b, rtol)] for b in ("cvode", "odeint")}
+        for name, fn in peer_runs(model, rtol).items():
+            print(f"peers: {name} at rtol {rtol:g}", file=sys.stderr)
+            row_times[name], finals[name] = timed(fn, 0.5 if rtol < 1e-8 else 1.0)
+        for name in finals:
+            wp.append([name, f"{rtol:g}", f"{np.max(np.abs(finals[name] - ref)):.3e}", f"{row_times[name]:.4e}"])
+        if rtol == 1e-8:
+            at8 = (finals, row_times)
+    write_csv(os.path.join(out_dir, "work-precision.csv"), ["backend", "rtol", "error_max_abs", "seconds"], wp)
+
+    finals, t8 = at8
+    rows, bad = [], []
+    fastest = min(t8["comanip cvode"], t8["comanip odeint"])
+    for name in finals:
+        gap = np.max(np.abs(finals[name] - finals["comanip cvode"]))
+        if gap > AGREE:
+            bad.append(f"{name}: |x - x_cvode| = {gap:.2e}")
+        rows.append([name, f"{t8[name] * 1e6:.1f}", f"{1 / t8[name]:.0f}", f"{t8[name] / fastest:.1f}", f"{gap:.2e}"])
+    write_csv(os.path.join(out_dir, "peers.csv"),
+              ["backend", "us_per_trajectory", "trajectories_per_s", "ratio_to_comanip_fastest", "final_state_gap"], rows)
+
+    print("| backend | µs / trajectory | trajectories / s | time ÷ comanip's fastest | final-state gap to CVODE |")
+    print("|---|---:|---:|---:|---:|")
+    for r in rows:
+        print(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]} |")
+    print()
+    print("| backend | " + " | ".join(f"rtol {r:g}" for r in RTOLS) + " |  (error of the final state / µs per trajectory)")
+    print("|---|" + "---:|" * len(RTOLS))
+    for name in finals:
+        cells = [f"{float(w[2]):.1e} / {float(w[3]) * 1e6:.0f}" for w in wp if w[0] == name]
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    if bad:
+        sys.exit("peers: final states disagree: " + "; ".join(bad))
+
+
+if __name__ == "__main__":
+    main()
