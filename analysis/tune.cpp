@@ -316,9 +316,11 @@ std::function<int()> add_tune(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--free", o->free, "gains to search: k_eps1,k_eps2,k_delta,k_p,excitation")->capture_default_str();
   sub->add_flag("--tie-k-eps", s.tie_k_eps, "k_eps2 follows k_eps1 (one search variable; --grid k_eps1 sets both)");
-  sub->add_option("--bound", o->bounds, "search bounds GAIN=LO:HI, e.g. k_delta=1:1000 (repeatable)");
+  sub->add_option("--bound", o->bounds, "search bounds GAIN=LO:HI, e.g. k_delta=1:1000 (repeatable)")
+      ->allow_extra_args(false);
   sub->add_option("--grid", o->grid,
-                  "evaluate a log-spaced grid GAIN=LO:HI:N instead of searching (repeatable: Cartesian product)");
+                  "evaluate a log-spaced grid GAIN=LO:HI:N instead of searching (repeatable: Cartesian product)")
+      ->allow_extra_args(false);
   sub->add_option("--max-df", s.max_df, "limit on the peak force error max |df_i| [N]")->capture_default_str();
   sub->add_option("--max-speed", s.max_speed, "limit on the peak commanded end-effector speed [m/s]")->capture_default_str();
   sub->add_option("--tol", s.tol, "convergence band: |d_hat - d| <= tol d")->capture_default_str();
