@@ -144,6 +144,29 @@ for kd in [33, 100, 1000]:
               f"{1e3 * near(0.1)['rms_eps']:.2f} / {1e3 * near(1)['rms_eps']:.2f} / {1e3 * near(10)['rms_eps']:.2f} |")
 md.append("")
 
+# 6. The k_delta bound against the experiment emulation.
+if exists("wide-kdelta"):
+    _, recs = load("wide-kdelta")
+    b, _ = best_row(recs)
+    md.append(f"## k_delta up to 1e5 (sbplx): best {gains(b)}, J = {b['objective']:.3f} s, T_2 = {fs(b['t2'], ' s')}\n")
+md.append("| k_delta | k_eps | T_2 reduced [s] | T_2 full [s] | T_2 experiment emulation [s] | emulation status |")
+md.append("|---|---|---|---|---|---|")
+for kd in [1000, 3000, 10000, 30000, 100000]:
+    path = os.path.join(out, f"kdelta-{kd}-best.csv")
+    if not os.path.exists(path):
+        continue
+    _, header, rows = read_text(path)
+    v = {d["model"]: d for d in (dict(zip(header, r)) for r in rows) if d["label"] == "best"}
+    md.append(f"| {kd} | {float(v['reduced']['k_eps1']):.3g} | {fs(float(v['reduced']['t2']), '')} | "
+              f"{fs(float(v['full']['t2']), '')} | {fs(float(v['experiment']['t2']), '')} | {v['experiment']['status']} |")
+if exists("wide-kdelta"):
+    _, header, rows = read_text(os.path.join(out, "wide-kdelta-best.csv"))
+    for r in rows:
+        d = dict(zip(header, r))
+        if d["label"] == "best" and d["model"] == "experiment":
+            md.append(f"\nThe wide-bound optimum in the experiment emulation: T_2 = {fs(float(d['t2']), ' s')} ({d['status']}).")
+md.append("")
+
 # 5. Pareto front.
 if exists("pareto-grid"):
     _, grid = load("pareto-grid")
