@@ -19,7 +19,7 @@ for target in config cli; do
   [ -f fuzz/$target.dict ] && dict=(-dict=fuzz/$target.dict)
   echo "fuzz.sh: $target for ${seconds} s from fuzz/corpus/$target ($(ls fuzz/corpus/$target | wc -l) inputs)"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    build-fuzz/fuzz/${target}_fuzz "$new" fuzz/corpus/$target "${dict[@]}" \
+    build-fuzz/bin/${target}_fuzz "$new" fuzz/corpus/$target "${dict[@]}" \
       -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=4096 \
       -close_fd_mask=1 -print_final_stats=1 -artifact_prefix=build-fuzz/artifacts/${target}- 2>build-fuzz/$target.log \
     || { tail -n 60 build-fuzz/$target.log; echo "fuzz.sh: $target FAILED (log: build-fuzz/$target.log)"; exit 1; }

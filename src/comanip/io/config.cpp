@@ -139,6 +139,31 @@ const ConfigKey& find_key(const std::string& key) {
   throw std::invalid_argument(fmt::format("unknown config key '{}'", key));
 }
 
+/// A rejection is one line: control characters quoted from the input (a newline
+/// in a key, a string value or toml++'s "saw '\n'") are shown as escapes.
+std::string printable(std::string_view s) {
+  std::string out;
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '\n') out += "\\n";
+    else if (ch == '\t') out += "\\t";
+    else if (ch == '\r') out += "\\r";
+    else if (u < 0x20 || u == 0x7f) out += fmt::format("\\x{:02x}", u);
+    else out += ch;
+  }
+  return out;
+}
+
+/// Runs f, rethrowing its std::invalid_argument with a one-line message.
+template <class F>
+void one_line_errors(F f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(printable(e.what()));
+  }
+}
+
 void walk(Config& c, const toml::table& t, const std::string& prefix, const std::string& source) {
   for (const auto& [k, n] : t) {
     const toml::node& node = n;  // a plain reference: clang 14 cannot capture a structured binding
@@ -204,46 +229,52 @@ const std::vector<ConfigKey>& config_keys() {
 void set_key(Config& c, const std::string& key, const ConfigValue& v) { find_key(key).set(c, v); }
 
 void apply_assignment(Config& c, const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw std::invalid_argument(fmt::format("--set expects key=value, got '{}'", assignment));
-  const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
-  const ConfigKey& k = find_key(key);
-  ConfigValue v;
-  v.type = k.type;
-  if (k.type == Type::number) {
-    v.number = parse_number(key, text);
-  } else if (k.type == Type::boolean) {
-    if (text == "true" || text == "1") v.boolean = true;
-    else if (text == "false" || text == "0") v.boolean = false;
-    else throw std::invalid_argument(fmt::format("{} must be true or false, got '{}'", key, text));
-  } else {
-    v.text = text;
-  }
-  k.set(c, v);
+  one_line_errors([&] {
+    const auto eq = assignment.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw std::invalid_argument(fmt::format("--set expects key=value, got '{}'", assignment));
+    const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+    const ConfigKey& k = find_key(key);
+    ConfigValue v;
+    v.type = k.type;
+    if (k.type == Type::number) {
+      v.number = parse_number(key, text);
+    } else if (k.type == Type::boolean) {
+      if (text == "true" || text == "1") v.boolean = true;
+      else if (text == "false" || text == "0") v.boolean = false;
+      else throw std::invalid_argument(fmt::format("{} must be true or false, got '{}'", key, text));
+    } else {
+      v.text = text;
+    }
+    k.set(c, v);
+  });
 }
 
 void apply_toml_string(Config& c, const std::string& text, const std::string& source) {
-  toml::table t;
-  try {
-    t = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw std::invalid_argument(fmt::format("{}:{}: malformed TOML: {}", source, e.source().begin.line, e.description()));
-  }
-  walk(c, t, "", source);
+  one_line_errors([&] {
+    toml::table t;
+    try {
+      t = toml::parse(text, source);
+    } catch (const toml::parse_error& e) {
+      throw std::invalid_argument(fmt::format("{}:{}: malformed TOML: {}", source, e.source().begin.line, e.description()));
+    }
+    walk(c, t, "", source);
+  });
 }
 
 void apply_toml_file(Config& c, const std::string& path) {
-  toml::table t;
-  try {
-    t = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    const auto& d = e.description();
-    if (e.source().begin.line == 0 || d.find("File could not be opened") != std::string_view::npos)
-      throw std::invalid_argument(fmt::format("cannot read config file '{}': {}", path, d));
-    throw std::invalid_argument(fmt::format("{}:{}: malformed TOML: {}", path, e.source().begin.line, d));
-  }
-  walk(c, t, "", path);
+  one_line_errors([&] {
+    toml::table t;
+    try {
+      t = toml::parse_file(path);
+    } catch (const toml::parse_error& e) {
+      const auto& d = e.description();
+      if (e.source().begin.line == 0 || d.find("File could not be opened") != std::string_view::npos)
+        throw std::invalid_argument(fmt::format("cannot read config file '{}': {}", path, d));
+      throw std::invalid_argument(fmt::format("{}:{}: malformed TOML: {}", path, e.source().begin.line, d));
+    }
+    walk(c, t, "", path);
+  });
 }
 
 std::vector<std::array<std::string, 3>> describe(const Config& c) {
