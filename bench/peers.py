@@ -19,7 +19,13 @@ Prints, and writes to OUT_DIR:
   work-precision.csv   error of the final state against a tight-tolerance
                        reference, and time per trajectory, for every backend
                        at rtol 1e-4, 1e-6, 1e-8, 1e-10
-Usage: bench/peers.py BUILD_DIR BENCH_BUILD_DIR OUT_DIR
+  speed.csv            comanip's own figures: the sweep engine against bare
+                       trajectories on the same starts, thread scaling, and
+                       the time of the right-hand-side evaluations alone
+                       (the arithmetic limit) against a whole trajectory
+Usage: bench/peers.py BUILD_DIR BENCH_JSON OUT_DIR
+  BENCH_JSON: ensemble_bench --benchmark_format=json output of the same run
+  (bench/run.sh does both).
 """
 import csv
 import json
@@ -121,15 +127,24 @@ def peer_runs(model, rtol):
             "scipy odeint": lsoda_odeint}
 
 
-def bench_times(bench):
-    """comanip's seconds per trajectory by backend and rtol, from ensemble_bench."""
-    out = subprocess.run([bench, "--benchmark_filter=^trajectory/", "--benchmark_format=json",
-                          "--benchmark_min_time=1"], check=True, capture_output=True, text=True).stdout
-    times = {}
-    for b in json.loads(out)["benchmarks"]:
-        name, _, arg = b["name"].rpartition("/rtol_exp:")
+def bench_results(path):
+    """ensemble_bench's JSON: {name: (cpu seconds per iteration, real seconds, counters)}."""
+    with open(path) as f:
+        data = json.load(f)
+    out = {}
+    for b in data["benchmarks"]:
         scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[b["time_unit"]]
-        times[(name.split("/")[1], 10.0 ** -int(arg))] = b["cpu_time"] * scale
+        out[b["name"]] = (b["cpu_time"] * scale, b["real_time"] * scale, b)
+    return out
+
+
+def bench_times(results):
+    """comanip's seconds per trajectory by backend and rtol."""
+    times = {}
+    for name, (cpu, _, _) in results.items():
+        if name.startswith("trajectory/"):
+            head, _, arg = name.rpartition("/rtol_exp:")
+            times[(head.split("/")[1], 10.0 ** -int(arg))] = cpu
     return times
 
 
@@ -146,7 +161,7 @@ def main():
     if len(sys.argv) != 4:
         sys.exit(__doc__)
     comanip = os.path.join(sys.argv[1], "bin", "comanip")
-    bench = os.path.join(sys.argv[2], "bin", "ensemble_bench")
+    results = bench_results(sys.argv[2])
     out_dir = sys.argv[3]
     os.makedirs(out_dir, exist_ok=True)
 
@@ -160,8 +175,7 @@ def main():
     if ref_gap > 1e-9:
         sys.exit("peers: the references disagree: the equations differ")
 
-    print("peers: timing comanip (ensemble_bench)", file=sys.stderr)
-    times = bench_times(bench)
+    times = bench_times(results)
     wp = []
     for rtol in RTOLS:
         finals = {f"comanip {b}": comanip_run(comanip, b, rtol)[1] for b in ("cvode", "odeint")}
@@ -196,6 +210,28 @@ def main():
     for name in finals:
         cells = [f"{float(w[2]):.1e} / {float(w[3]) * 1e6:.0f}" for w in wp if w[0] == name]
         print(f"| {name} | " + " | ".join(cells) + " |")
+
+    # comanip's own figures (seconds per trajectory).
+    per = lambda name, real=False: results[name][1 if real else 0] / 1024
+    speed = [
+        ["sweep engine / bare trajectory (odeint, 1 thread)", f"{per('ensemble/threads:1/odeint:1/real_time') / per('bare/odeint/real_time'):.2f}"],
+        ["sweep engine / bare trajectory (cvode, 1 thread)", f"{per('ensemble/threads:1/odeint:0/real_time') / per('bare/cvode/real_time'):.2f}"],
+        ["sweep trajectories/s, odeint, 1 thread", f"{1 / per('ensemble/threads:1/odeint:1/real_time', True):.0f}"],
+        ["sweep trajectories/s, odeint, 2 threads", f"{1 / per('ensemble/threads:2/odeint:1/real_time', True):.0f}"],
+        ["sweep trajectories/s, cvode, 1 thread", f"{1 / per('ensemble/threads:1/odeint:0/real_time', True):.0f}"],
+    ]
+    rhs = results["rhs/reduced"][0]
+    for b in ("cvode", "odeint"):
+        cpu, _, rec = results[f"trajectory/{b}/rtol_exp:8"]
+        limit = rec["rhs_evals"] * rhs
+        speed.append([f"{b} trajectory at rtol 1e-8 / its rhs evaluations alone ({rec['rhs_evals']:.0f} x {rhs * 1e9:.1f} ns)",
+                      f"{cpu / limit:.2f}"])
+    write_csv(os.path.join(out_dir, "speed.csv"), ["figure", "value"], speed)
+    print()
+    print("| comanip | value |")
+    print("|---|---:|")
+    for r in speed:
+        print(f"| {r[0]} | {r[1]} |")
     if bad:
         sys.exit("peers: final states disagree: " + "; ".join(bad))
 
