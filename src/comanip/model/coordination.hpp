@@ -37,6 +37,20 @@ struct Errors {
   double v_o;       ///< v_o^d [m/s]
 };
 
+/// cos and sin of both errors, computed once per instant and shared by the
+/// closed forms (the right-hand sides spend most of their time in trigonometry,
+/// bench/ensemble_bench.cpp).
+template <class T>
+struct Trig {
+  T c1, s1, c2, s2;
+};
+
+template <class T>
+Trig<T> trig(const Errors<T>& e) {
+  using std::cos, std::sin;
+  return {cos(e.eps1), sin(e.eps1), cos(e.eps2), sin(e.eps2)};
+}
+
 template <class T>
 struct ForceTerms {
   T D;      ///< k_p1 cos^2 eps1 + k_p2 cos^2 eps2 [m/(N s)]
@@ -52,10 +66,9 @@ T v_omega_hat(const T& d_hat, double phi_dot_d) {  // (17)
 
 /// Interaction force from the constraint (23), solved for any f^d.
 template <class T>
-ForceTerms<T> force_terms(const Errors<T>& e, const ForceControl& fc,
+ForceTerms<T> force_terms(const Trig<T>& tr, const Errors<T>& e, const ForceControl& fc,
                           Variants::Force variant = Variants::Force::derived) {
-  using std::cos, std::sin;
-  const T c1 = cos(e.eps1), c2 = cos(e.eps2), s1 = sin(e.eps1), s2 = sin(e.eps2);
+  const auto& [c1, s1, c2, s2] = tr;
   ForceTerms<T> r;
   r.D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
   T num = (s2 - s1) * e.v_o + (s1 + s2) * e.v_omega_hat;
@@ -67,19 +80,23 @@ ForceTerms<T> force_terms(const Errors<T>& e, const ForceControl& fc,
 }
 
 template <class T>
+ForceTerms<T> force_terms(const Errors<T>& e, const ForceControl& fc,
+                          Variants::Force variant = Variants::Force::derived) {
+  return force_terms(trig(e), e, fc, variant);
+}
+
+template <class T>
 T xi(const T& eps1, const T& eps2, const ForceControl& fc) {  // (35)
   using std::cos, std::sin;
   const T c1 = cos(eps1), c2 = cos(eps2);
   return (fc.k_p1 * sin(eps1) * c1 + fc.k_p2 * sin(eps2) * c2) / (fc.k_p2 * c2 * c2 + fc.k_p1 * c1 * c1);
 }
 
-/// psi = d * phi_dot_o (33)-(34). One sin/cos per angle: xi (35) is formed from
-/// them and sin(eps1 - eps2) = s1 c2 - c1 s2 (the right-hand sides spend most of
-/// their time in trigonometry, bench/ensemble_bench.cpp).
+/// psi = d * phi_dot_o (33)-(34), with xi (35) and sin(eps1 - eps2) = s1 c2 - c1 s2
+/// formed from one sin/cos per angle.
 template <class T>
-T psi(const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
-  using std::cos, std::sin;
-  const T c1 = cos(e.eps1), c2 = cos(e.eps2), s1 = sin(e.eps1), s2 = sin(e.eps2);
+T psi(const Trig<T>& tr, const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
+  const auto& [c1, s1, c2, s2] = tr;
   const T D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
   const T x = (fc.k_p1 * s1 * c1 + fc.k_p2 * s2 * c2) / D;  // (35)
   const T base = (c2 - c1) * e.v_o + (c2 + c1) * e.v_omega_hat;
@@ -87,6 +104,11 @@ T psi(const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Varian
     return base + x * (s1 - s2) * e.v_o - x * (s1 + s2) * e.v_omega_hat;
   return base + x * ((s2 - s1) * e.v_o + (s1 + s2) * e.v_omega_hat) +
          fc.f_d * fc.k_p1 * fc.k_p2 * (c2 - c1) * (s1 * c2 - c1 * s2) / D;
+}
+
+template <class T>
+T psi(const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
+  return psi(trig(e), e, fc, variant);
 }
 
 /// Object translational velocity along n(c_o) (29).

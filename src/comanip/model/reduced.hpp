@@ -57,10 +57,12 @@ struct ReducedModel : ClosedLoopEvents {
   }
 
   void events(double t, const State& x, std::array<double, n_events>& g) const {
-    g[0] = std::cos(x[eps1]);
-    g[1] = std::cos(x[eps2]);
+    const Errors<double> e = errors(t, x);
+    const Trig<double> tr = trig(e);
+    g[0] = tr.c1;
+    g[1] = tr.c2;
     g[2] = x[delta_hat];
-    g[3] = p.adapt.active(t) ? force_terms(errors(t, x), p.force).f : 1.0;  // the physical force, whatever is reported
+    g[3] = p.adapt.active(t) ? force_terms(tr, e, p.force).f : 1.0;  // the physical force, whatever is reported
   }
 
   std::array<double, 4> breakpoints() const { return comanip::breakpoints(p); }
