@@ -5,7 +5,7 @@ option(COMANIP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COMANIP_WERROR "Treat warnings as errors" OFF)
 option(COMANIP_MPI "Build comanip roa with MPI (OpenMPI) to shard sweeps across processes" OFF)
 option(COMANIP_BUILD_BENCH "Build the Google Benchmark programs under bench/" OFF)
-option(COMANIP_FUZZ "Build the libFuzzer targets under fuzz/ (clang; preset fuzz)" OFF)
+option(COMANIP_FUZZ "Build the libFuzzer targets under fuzz/ (clang; on in the asan preset)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

@@ -1,4 +1,4 @@
-# libFuzzer targets (COMANIP_FUZZ, preset `fuzz`, clang only): the whole tree is
+# libFuzzer targets (COMANIP_FUZZ, on in the clang `asan` preset): the whole tree is
 # compiled with -fsanitize=fuzzer-no-link,address,undefined by the preset; only
 # the targets link libFuzzer's main. scripts/fuzz.sh runs them from fuzz/corpus.
 add_executable(config_fuzz config_fuzz.cpp)
