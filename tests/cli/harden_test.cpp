@@ -1,5 +1,5 @@
-// Hardening of the `comanip` program (issue 8): processes really killed with
-// SIGINT, SIGTERM and SIGKILL leave no file under a final name that differs
+// Hardening of the `comanip` program (issue 8): simulate, reproduce, roa and
+// tune really killed with SIGINT, SIGTERM and SIGKILL leave no file under a final name that differs
 // from an uninterrupted run's, resumable runs resume to the same bytes;
 // numerical faults are reported in the exit status, on stderr and in the CSV;
 // output is byte-identical across repeated runs and thread counts; every file
@@ -232,6 +232,41 @@ TEST_P(Interrupted, RoaResumesToTheSameBytes) {
   EXPECT_EQ(slurp(dir / "K.csv"), slurp(dir / "REF.csv"));
   EXPECT_EQ(slurp(dir / "K.csv.summary.md"), slurp(dir / "REF.csv.summary.md"));
   EXPECT_FALSE(fs::exists(dir / "K.csv.partial"));
+}
+
+// tune writes its three CSVs at the end; an interrupted search leaves none of
+// them, and the rerun gives the uninterrupted search's bytes.
+TEST_P(Interrupted, TuneLeavesNothingUnderTheFinalNamesAndRerunsToTheSameBytes) {
+  const int sig = GetParam();
+  const std::vector<std::string> search{"tune", "--max-evals", "40", "--no-validate", "--quiet", "--out", "T.csv"};
+  Child c(dir, search);
+  const bool started = poll_until([&] {
+    for (const auto& f : listing())
+      if (is_temporary(f)) return true;
+    return !c.alive();
+  });
+  ASSERT_TRUE(started);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ::kill(c.pid, sig);
+  expect_killed_by(c.wait(), sig);
+  for (const auto& f : listing()) {
+    EXPECT_TRUE(is_temporary(f)) << f << " exists under a final name";
+    if (sig != SIGKILL) {
+      EXPECT_FALSE(is_temporary(f)) << signal_name(sig) << " left " << f;
+    }
+    fs::remove(dir / f);
+  }
+  Child again(dir, search);
+  ASSERT_EQ(again.wait(), 0) << slurp(again.err);
+  auto reference = search;
+  reference.back() = "REF.csv";
+  Child ref(dir, reference);
+  ASSERT_EQ(ref.wait(), 0) << slurp(ref.err);
+  for (const char* suffix : {".csv", "-best.csv", "-pareto.csv"}) {
+    const std::string t = slurp(dir / (std::string("T") + suffix));
+    EXPECT_FALSE(t.empty()) << suffix;
+    EXPECT_EQ(t, slurp(dir / (std::string("REF") + suffix))) << suffix;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Signals, Interrupted, ::testing::Values(SIGINT, SIGTERM, SIGKILL),
