@@ -110,6 +110,7 @@ TEST(ForceMap, DerivativesMatchCentralDifferences) {
               std::array<double, 4>{G.f_eps1, G.f_eps2, G.f_kp1, G.f_kp2},
               std::array<double, 4>{G.df1_eps1, G.df1_eps2, G.df1_kp1, G.df1_kp2},
               std::array<double, 4>{G.df2_eps1, G.df2_eps2, G.df2_kp1, G.df2_kp2}};
+          const double vo = v, wo = w;  // clang 14 cannot capture structured bindings
           for (int q = 0; q < 3; ++q) {
             auto along = [&](int var) {
               return [&, var](double x) {
@@ -119,7 +120,7 @@ TEST(ForceMap, DerivativesMatchCentralDifferences) {
                 else if (var == 1) b = x;
                 else if (var == 2) c.k_p1 = x;
                 else c.k_p2 = x;
-                return value[q](force_gradient(a, b, v, w, c));
+                return value[q](force_gradient(a, b, vo, wo, c));
               };
             };
             const double x0[4] = {e1, e2, k1, k2};
