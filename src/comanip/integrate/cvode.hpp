@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -23,9 +24,18 @@
 namespace comanip {
 namespace sundials {
 
+/// CVODE's name for a return flag. CVodeGetReturnFlagName returns a malloc'ed
+/// string that the caller frees (LeakSanitizer found it leaked once per failure).
+inline std::string flag_name(int flag) {
+  char* p = CVodeGetReturnFlagName(flag);
+  std::string s = p ? p : "unknown flag";
+  std::free(p);
+  return s;
+}
+
 /// Every SUNDIALS set-up call goes through here: a failure is misuse, so it throws.
 inline void check(int flag, const char* call) {
-  if (flag < 0) throw std::runtime_error(fmt::format("{} failed: {}", call, CVodeGetReturnFlagName(flag)));
+  if (flag < 0) throw std::runtime_error(fmt::format("{} failed: {}", call, flag_name(flag)));
 }
 inline void check_ptr(const void* p, const char* call) {
   if (p == nullptr) throw std::runtime_error(fmt::format("{} returned NULL", call));
@@ -107,7 +117,7 @@ class CvodeStepper {
       return a;
     }
     a.kind = Advance<Model>::failed;
-    const std::string name = CVodeGetReturnFlagName(flag);
+    const std::string name = sundials::flag_name(flag);
     if (flag == CV_TOO_MUCH_WORK && !rhs_failed_) {
       a.status = Status::step_limit;
       a.message = fmt::format("max_steps = {} reached", opt_.max_steps);
