@@ -86,7 +86,7 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
              {"roa.integrator", to_string(spec.backend)},
              {"certified.level", fmt::format("{}", cert.level)}, {"certified.level_eps", fmt::format("{}", cert.level_eps)},
              {"certified.level_delta", fmt::format("{}", cert.level_delta)},
-             {"certified.level_force", fmt::format("{}", cert.level_force)}};
+             {"certified.level_force", fmt::format("{}", cert.level_force)}, {"certified.refine", cert.refine}};
   for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
   std::string s;
   for (const auto& [k, v] : m) s += fmt::format("# {}: {}\n", k, v);

@@ -261,7 +261,7 @@ int run_tune_cmd(TuneOptions o) {
     if (o.no_validate) return;
     for (const auto& k : validate_gains(c, g, s.tol)) rows.push_back({label, k.model, k.status, g, k.t2, k.peak_df, k.d_hat_end});
   };
-  add_rows("best", res.best.gains, &res.best.m);
+  if (!res.evals.empty()) add_rows("best", res.best.gains, &res.best.m);  // else there is no best
   add_rows("config", base, nullptr);
   Table head = best;
   head.columns.insert(head.columns.begin(), {"label", "model"});
@@ -284,7 +284,14 @@ int run_tune_cmd(TuneOptions o) {
 
   const auto& b = res.best;
   fmt::print("{} evaluations ({} failed) in {:.1f} s; {}\n", res.evals.size(), failed, wall,
-             res.found_feasible ? "best feasible:" : "NO feasible evaluation; least infeasible:");
+             res.evals.empty()    ? "NO evaluation."
+             : res.found_feasible ? "best feasible:"
+                                  : "NO feasible evaluation; least infeasible:");
+  fmt::print("  stop: {}\n", reasons);  // NLopt's result per start (tune.stop_reasons)
+  if (res.evals.empty()) {  // every start failed before its first evaluation: a failed run, files written
+    fmt::print(stderr, "comanip tune: failed: no evaluation (NLopt: {}); -> {}\n", reasons, o.out);
+    return 1;
+  }
   fmt::print("  k_eps1 = {:.5g} 1/s, k_eps2 = {:.5g} 1/s, k_delta = {:.5g}, k_p = {:.5g} m/(N s), excitation = {:.5g} rad/s\n",
              b.gains[0], b.gains[1], b.gains[2], b.gains[3], b.gains[4]);
   fmt::print("  J = {:.4g} s, T_2 = {}, peak |df| = {:.4g} N, peak speed = {:.4g} m/s, g_certified = {:.3g}\n",

@@ -101,6 +101,17 @@ TEST(Certified, LevelIsTheSmallestOfItsThreeBounds) {
               cert.witness[1] * 180 / std::numbers::pi, 1 / cert.witness[2]);
 }
 
+TEST(Certified, RecordsHowTheForceBoundWasRefined) {
+  const Config c = scenario("fig8");
+  const CertifiedSet cert = certified_set(c.params, c.integrator.horizon);
+  // BOBYQA ran to a normal stop; a refinement failure would read "grid only: <NLopt's message>".
+  ASSERT_EQ(cert.refine.rfind("nlopt ", 0), 0u) << cert.refine;
+  const std::string result = cert.refine.substr(6);
+  EXPECT_TRUE(result == "success" || result == "xtol_reached" || result == "ftol_reached" || result == "maxeval_reached")
+      << cert.refine;
+  EXPECT_EQ(certified_set(c.params, c.integrator.horizon, true).refine, "none: ideal sensing");
+}
+
 TEST(Certified, NoPointOfTheSetHasAZeroForceForAnyDesiredRotation) {
   // Independent route: sample the set and check the sign of f (affine in phi_dot
   // for fixed state) at both ends of the excitation range [-0.06, 0.06] 1/s; a

@@ -371,5 +371,48 @@ TEST(TuneStudy, TuneEntriesLoadAndBadOnesNameTheKey) {
   std::filesystem::remove_all(dir);
 }
 
+// NLopt's stops, provoked through the public API, and the reason each start records.
+TEST(TuneStops, BudgetStopIsMaxevalReached) {
+  const Config c = short_fig8();
+  TuneSpec spec = cheap_spec();
+  spec.max_evals = 5;
+  const TuneResult r = tune(c.params, c.initial, c.integrator, spec);
+  EXPECT_EQ(r.evals.size(), 5u);
+  EXPECT_EQ(r.stop_reasons, std::vector<std::string>{"maxeval_reached"});
+}
+
+TEST(TuneStops, StepToleranceIsXtolReached) {
+  const Config c = short_fig8();
+  TuneSpec spec = cheap_spec();
+  spec.free = {false, false, true, false, false};  // k_delta alone: BOBYQA converges well inside the budget
+  const TuneResult r = tune(c.params, c.initial, c.integrator, spec);
+  EXPECT_EQ(r.stop_reasons, std::vector<std::string>{"xtol_reached"});
+  EXPECT_LT(static_cast<long>(r.evals.size()), spec.max_evals);
+}
+
+TEST(TuneStops, BoundsNLoptRefusesAreAFailureWithItsMessage) {
+  const Config c = short_fig8();
+  TuneSpec spec = cheap_spec();
+  spec.bounds[2] = {33, 33 * (1 + 1e-9)};  // narrower than BOBYQA's initial step: NLopt's invalid-argument result
+  spec.starts = 2;
+  const TuneResult r = tune(c.params, c.initial, c.integrator, spec);
+  ASSERT_EQ(r.stop_reasons.size(), 2u);
+  for (const auto& s : r.stop_reasons) EXPECT_EQ(s.rfind("failed: insufficient space between the bounds", 0), 0u) << s;
+  EXPECT_TRUE(r.evals.empty());  // refused before the first evaluation
+  EXPECT_FALSE(r.found_feasible);
+}
+
+TEST(TuneStops, MlslOnADegenerateBoxIsRoundoffLimited) {
+  const Config c = short_fig8();
+  TuneSpec spec = cheap_spec();
+  spec.algorithm = "mlsl";
+  spec.free = {false, false, true, false, false};
+  spec.bounds[2] = {33, 33 * (1 + 1e-12)};  // every point is the same to rounding (seeded: reproducible)
+  const TuneResult r = tune(c.params, c.initial, c.integrator, spec);
+  EXPECT_EQ(r.stop_reasons, std::vector<std::string>{"roundoff_limited"});
+  EXPECT_FALSE(r.evals.empty());
+  EXPECT_LT(static_cast<long>(r.evals.size()), spec.max_evals);
+}
+
 }  // namespace
 }  // namespace comanip

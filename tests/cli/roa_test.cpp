@@ -28,6 +28,7 @@ TEST_F(Cli, RoaIsIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(slurp(dir / "A.csv"), slurp(dir / "B.csv"));
   EXPECT_EQ(slurp(dir / "A.csv.summary.md"), slurp(dir / "B.csv.summary.md"));
   EXPECT_FALSE(fs::exists(dir / "A.csv.partial"));
+  EXPECT_NE(slurp(dir / "A.csv").find("\n# certified.refine: nlopt "), std::string::npos);  // BOBYQA's result
 }
 
 TEST_F(Cli, RoaKilledMidwayResumesToTheSameBytes) {

@@ -89,4 +89,23 @@ TEST_F(Cli, TuneGridSweepsTiedGains) {
   EXPECT_NE(slurp(dir / "G.csv").find("# tune.mode: sweep\n"), std::string::npos);
 }
 
+TEST_F(Cli, TuneReportsWhyEachStartStopped) {
+  // The budget: BOBYQA on three gains needs more than 8 evaluations to converge.
+  const Outcome r = run(small + " --max-evals 8 --no-validate --quiet --out T.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(slurp(dir / "T.csv").find("\n# tune.stop_reasons: maxeval_reached\n"), std::string::npos);
+  EXPECT_NE(r.out.find("  stop: maxeval_reached\n"), std::string::npos) << r.out;
+  // NLopt refuses the problem (bounds narrower than BOBYQA's initial step) before any evaluation:
+  // a failed run (exit 1) that still writes its files and says why.
+  const Outcome f = run(small + " --bound k_delta=33:33.0000001 --quiet --out F.csv");
+  EXPECT_EQ(f.status, 1) << f.out << f.err;
+  const std::string text = slurp(dir / "F.csv");
+  EXPECT_NE(text.find("\n# tune.stop_reasons: failed: insufficient space between the bounds"), std::string::npos) << text;
+  EXPECT_NE(text.find("\n# tune.evaluations: 0\n"), std::string::npos) << text;
+  EXPECT_NE(f.out.find("  stop: failed: insufficient space between the bounds"), std::string::npos) << f.out;
+  EXPECT_NE(f.err.find("comanip tune: failed: no evaluation (NLopt: failed: insufficient space"), std::string::npos)
+      << f.err;
+  EXPECT_TRUE(fs::exists(dir / "F-best.csv"));
+}
+
 }  // namespace

@@ -1,6 +1,7 @@
 #include "comanip/analysis/roa.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -156,6 +157,7 @@ CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sens
       }
     }
   }
+  c.refine = ideal_sensing ? "none: ideal sensing" : "none: the f = 0 set is empty";
   if (std::isfinite(best.v) && !ideal_sensing) {
     // Local refinement over (eps1, eps2, v_o, phi_dot) within their bounds.
     nlopt::opt opt(nlopt::LN_BOBYQA, 4);
@@ -175,10 +177,15 @@ CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sens
     std::vector<double> x{best.e1, best.e2, best.vo, best.w};
     double v = best.v;
     try {
-      opt.optimize(x, v);
-    } catch (const std::exception&) {
+      std::string name = nlopt_result_to_string(static_cast<nlopt_result>(opt.optimize(x, v)));
+      for (char& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      c.refine = "nlopt ";
+      c.refine += name;
+    } catch (const std::exception& e) {
       v = best.v;  // keep the grid minimum: refinement only ever lowers it
       x = {best.e1, best.e2, best.vo, best.w};
+      c.refine = "grid only: ";
+      c.refine += e.what();
     }
     if (v > best.v) {
       v = best.v;

@@ -80,6 +80,10 @@ struct CertifiedSet {
   double level_delta = 0;  ///< delta^2 / (2 k_delta)
   double level_force = 0;  ///< min of V_w on the f = 0 set (inf if empty)
   std::array<double, 3> witness{};  ///< (eps1, eps2, delta_hat) where the force bound is attained
+  /// How level_force was found: "nlopt <result>" (grid minimum refined by BOBYQA),
+  /// "grid only: <NLopt's exception message>" (refinement failed; the grid minimum is kept),
+  /// or "none: ideal sensing" / "none: the f = 0 set is empty" (no force bound to refine).
+  std::string refine;
   bool contains(double eps1, double eps2, double delta_hat, const ModelParams& p) const;
 };
 

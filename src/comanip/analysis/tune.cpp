@@ -495,8 +495,8 @@ std::string run_start(StartContext& ctx, const TuneSpec& spec, const std::vector
     return "maxeval_reached";
   } catch (const nlopt::roundoff_limited&) {
     return "roundoff_limited";
-  } catch (const std::exception& e) {
-    std::string s = "stopped: ";
+  } catch (const std::exception& e) {  // NLopt refused the problem or failed (its message, e.g. invalid bounds)
+    std::string s = "failed: ";
     s += e.what();
     return s;
   }

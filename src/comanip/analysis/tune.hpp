@@ -128,7 +128,10 @@ struct TuneResult {
   std::vector<TuneEval> evals;   ///< every evaluation, in (start, call) order
   TuneEval best;                 ///< lowest J among feasible evaluations (else lowest merit)
   bool found_feasible = false;
-  std::vector<std::string> stop_reasons;  ///< NLopt's result per start
+  /// Per start: NLopt's result (xtol_reached, maxeval_reached, roundoff_limited, ...; the budget
+  /// guard's forced stop reads maxeval_reached), or "failed: <NLopt's message>" when NLopt refused
+  /// the problem or failed (such a start may have made no evaluation at all).
+  std::vector<std::string> stop_reasons;
 };
 
 /// Called after every evaluation with (evaluations done, budget, best feasible J so far or inf);
