@@ -114,6 +114,21 @@ class Interrupted : public Cli, public ::testing::WithParamInterface<int> {
                                           << ") before it was interrupted";
     EXPECT_EQ(WTERMSIG(wait_status), sig);
   }
+
+  /// Starts `args`, waits until it has a temporary output file, lets it write
+  /// for 100 ms, then sends `sig` and expects the child to die of it.
+  void interrupt_while_writing(const std::vector<std::string>& args, int sig) {
+    Child c(dir, args);
+    const bool started = poll_until([&] {
+      for (const auto& f : listing())
+        if (is_temporary(f)) return true;
+      return !c.alive();
+    });
+    ASSERT_TRUE(started);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ::kill(c.pid, sig);
+    expect_killed_by(c.wait(), sig);
+  }
 };
 
 // A long simulate (20000 s of the full model at tight tolerances) is
@@ -124,16 +139,8 @@ const std::vector<std::string> long_simulate{
 
 TEST_P(Interrupted, SimulateLeavesNothingUnderTheFinalNameAndRerunsToTheSameBytes) {
   const int sig = GetParam();
-  Child c(dir, long_simulate);
-  const bool started = poll_until([&] {
-    for (const auto& f : listing())
-      if (is_temporary(f)) return true;
-    return !c.alive();
-  });
-  ASSERT_TRUE(started);
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  ::kill(c.pid, sig);
-  expect_killed_by(c.wait(), sig);
+  interrupt_while_writing(long_simulate, sig);
+  if (HasFatalFailure()) return;
   EXPECT_FALSE(fs::exists(dir / "X.csv")) << signal_name(sig);
   for (const auto& f : listing()) {
     EXPECT_NE(f, "X.csv");
@@ -239,16 +246,8 @@ TEST_P(Interrupted, RoaResumesToTheSameBytes) {
 TEST_P(Interrupted, TuneLeavesNothingUnderTheFinalNamesAndRerunsToTheSameBytes) {
   const int sig = GetParam();
   const std::vector<std::string> search{"tune", "--max-evals", "40", "--no-validate", "--quiet", "--out", "T.csv"};
-  Child c(dir, search);
-  const bool started = poll_until([&] {
-    for (const auto& f : listing())
-      if (is_temporary(f)) return true;
-    return !c.alive();
-  });
-  ASSERT_TRUE(started);
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  ::kill(c.pid, sig);
-  expect_killed_by(c.wait(), sig);
+  interrupt_while_writing(search, sig);
+  if (HasFatalFailure()) return;
   for (const auto& f : listing()) {
     EXPECT_TRUE(is_temporary(f)) << f << " exists under a final name";
     if (sig != SIGKILL) {

@@ -84,7 +84,7 @@ class OdeintStepper {
         if (k == n_scan + 1) gb = g_new_;
         else g_all_at(tb, gb);
         for (int i = 0; i < Model::n_events; ++i) {
-          if (ga[i] != 0 && (gb[i] == 0 || std::signbit(ga[i]) != std::signbit(gb[i])))
+          if (crosses(ga[i], gb[i]))
             t_root = std::min(t_root, locate(i, ta, tb, ga[i], gb[i]));
         }
         if (std::isfinite(t_root)) break;
@@ -98,7 +98,7 @@ class OdeintStepper {
         events_at(t, x, g);
         const double tol = 1e-9;
         for (int i = 0; i < Model::n_events; ++i)
-          a.fired[i] = ga[i] != 0 && (std::abs(g[i]) <= tol || std::signbit(ga[i]) != std::signbit(g[i]));
+          a.fired[i] = crosses(ga[i], g[i]) || (ga[i] != 0 && std::abs(g[i]) <= tol);
         a.kind = Advance<Model>::event;
         return a;
       }
@@ -158,6 +158,9 @@ class OdeintStepper {
     }
   }
 
+  /// g went from ga (nonzero) to gb across or onto its root.
+  static bool crosses(double ga, double gb) { return ga != 0 && (gb == 0 || std::signbit(ga) != std::signbit(gb)); }
+
   /// Does the state x_end at t_new_ + dt lie across an event's root from x_new_?
   /// Sets trial_crossed_ to the events that do.
   bool crossed_within(double dt, const State& x_end) {
@@ -166,7 +169,7 @@ class OdeintStepper {
     events_at(t_new_ + dt, x_end, g);
     bool any = false;
     for (int i = 0; i < Model::n_events; ++i) {
-      trial_crossed_[i] = g_new_[i] != 0 && std::isfinite(g[i]) && (g[i] == 0 || std::signbit(g_new_[i]) != std::signbit(g[i]));
+      trial_crossed_[i] = std::isfinite(g[i]) && crosses(g_new_[i], g[i]);
       any = any || trial_crossed_[i];
     }
     return any;
