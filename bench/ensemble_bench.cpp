@@ -6,10 +6,12 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <vector>
 #include <omp.h>
 
 #include "comanip/analysis/roa.hpp"
 #include "comanip/analysis/sampling.hpp"
+#include "comanip/integrate/batch_problem.hpp"
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/io/scenarios.hpp"
 #include "comanip/model/end_effector.hpp"
@@ -69,28 +71,70 @@ void trajectory(benchmark::State& st) {
   st.counters["rhs_evals"] = static_cast<double>(rhs_evals);
   st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
+// The same trajectory in the SIMD lanes: a batch of 1024 copies of the fig8 start
+// (integrate/batch.hpp), time per trajectory = time per batch / 1024. The final
+// state must match the scalar odeint backend's (the algorithm is the same;
+// only libmvec's trigonometry differs): gap_to_odeint, and an error if > 1e-9.
+constexpr long lanes_batch = 1024;
+void trajectory_lanes(benchmark::State& st) {
+  Config c = settings();
+  c.integrator.rtol = std::pow(10.0, -static_cast<double>(st.range(0)));
+  c.integrator.atol = c.integrator.rtol / 100;
+  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+  if (!prob) return st.SkipWithError("no SIMD lanes on this CPU");
+  const auto x0 = ReducedModel::initial_state(c.initial);
+  std::vector<double> starts;
+  for (long i = 0; i < lanes_batch; ++i) starts.insert(starts.end(), x0.data(), x0.data() + 4);
+  struct Out {
+    std::vector<batch::Outcome> o = std::vector<batch::Outcome>(lanes_batch);
+  } out;
+  auto observe = [](void*, long, double, const double*) {};
+  auto done = [](void* ctx, long i, const batch::Outcome& o) { static_cast<Out*>(ctx)->o[static_cast<std::size_t>(i)] = o; };
+  for (auto _ : st) {
+    batch::integrate(*prob, starts.data(), lanes_batch, &out, observe, done);
+    benchmark::DoNotOptimize(out.o.data());
+  }
+  OdeintStepper<ReducedModel> stepper(c.integrator);
+  const auto r = run(ReducedModel(c.params), stepper, x0, c.integrator, [](double, const ReducedModel::State&) {});
+  double gap = 0;
+  for (const auto& o : out.o) {
+    if (o.end != batch::End::completed) return st.SkipWithError("a lane did not complete");
+    for (int k = 0; k < 4; ++k) gap = std::max(gap, std::abs(o.x_end[k] - r.x_end[k]));
+  }
+  if (gap > 1e-9) return st.SkipWithError("lanes and scalar odeint disagree");
+  st.counters["batch"] = static_cast<double>(lanes_batch);
+  st.counters["steps"] = static_cast<double>(out.o[0].steps);
+  st.counters["rhs_evals"] = static_cast<double>(out.o[0].rhs_evals);
+  st.counters["gap_to_odeint"] = gap;
+  st.counters["trajectories_per_s"] =
+      benchmark::Counter(static_cast<double>(st.iterations() * lanes_batch), benchmark::Counter::kIsRate);
+}
+BENCHMARK(trajectory_lanes)->Name("trajectory/lanes")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(trajectory<CvodeStepper<ReducedModel>>)->Name("trajectory/cvode")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(trajectory<OdeintStepper<ReducedModel>>)->Name("trajectory/odeint")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 
 // The sweep's samples: 1024 Sobol' starts around the fig8 start, integrated to
 // the horizon (no certified-set stop), so every trajectory costs what a bare one does.
-RoaSpec ensemble_spec(bool odeint) {
+enum Path { cvode_path = 0, odeint_path = 1, lanes_path = 2 };
+RoaSpec ensemble_spec(long path) {
   RoaSpec spec;
   spec.n = 1024;
   spec.eps1 = {-0.2, 0.2};
   spec.eps2 = {-0.2, 0.2};
   spec.d_hat = {0.4, 0.8};
   spec.stop_certified = false;
-  spec.backend = odeint ? Backend::odeint : Backend::cvode;
+  spec.backend = path == cvode_path ? Backend::cvode : Backend::odeint;
+  spec.lanes = path == lanes_path;
   return spec;
 }
 
 // The sweep engine (RoaSweep: classification, peaks, convergence time, events).
 void ensemble(benchmark::State& st) {
   const Config c = settings();
-  const RoaSpec spec = ensemble_spec(st.range(1) != 0);
+  const RoaSpec spec = ensemble_spec(st.range(1));
   omp_set_num_threads(static_cast<int>(st.range(0)));
   RoaSweep sweep(c.params, c.integrator, spec);
+  if (spec.lanes && !sweep.lanes()) return st.SkipWithError("no SIMD lanes on this CPU");
   long n = 0;
   for (auto _ : st) {
     const auto rows = sweep.run_chunk(0, spec.n);
@@ -101,10 +145,12 @@ void ensemble(benchmark::State& st) {
 }
 BENCHMARK(ensemble)
     ->Name("ensemble")
-    ->ArgNames({"threads", "odeint"})
-    ->Args({1, 0})
-    ->Args({1, 1})
-    ->Args({2, 1})
+    ->ArgNames({"threads", "path"})  // path: 0 cvode, 1 odeint, 2 odeint in SIMD lanes
+    ->Args({1, cvode_path})
+    ->Args({1, odeint_path})
+    ->Args({2, odeint_path})
+    ->Args({1, lanes_path})
+    ->Args({2, lanes_path})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -113,7 +159,7 @@ BENCHMARK(ensemble)
 template <class Stepper>
 void bare(benchmark::State& st) {
   const Config c = settings();
-  const RoaSpec spec = ensemble_spec(true);
+  const RoaSpec spec = ensemble_spec(odeint_path);
   const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
   const ReducedModel m(c.params);
   Stepper stepper(c.integrator);
@@ -129,6 +175,31 @@ void bare(benchmark::State& st) {
   }
   st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
 }
+// The same starts through the lanes directly (no rows, no certified-set test).
+void bare_lanes(benchmark::State& st) {
+  const Config c = settings();
+  const RoaSpec spec = ensemble_spec(lanes_path);
+  const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
+  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+  if (!prob) return st.SkipWithError("no SIMD lanes on this CPU");
+  std::vector<double> starts;
+  for (long i = 0; i < spec.n; ++i) {
+    const auto x = roa_point(spec, pts, i);
+    const auto s = ReducedModel::initial_state({x[0], x[1], x[2], 0.0});
+    starts.insert(starts.end(), s.data(), s.data() + 4);
+  }
+  double sink = 0;
+  auto observe = [](void*, long, double, const double*) {};
+  auto done = [](void* ctx, long, const batch::Outcome& o) { *static_cast<double*>(ctx) += o.x_end[0]; };
+  long n = 0;
+  for (auto _ : st) {
+    batch::integrate(*prob, starts.data(), spec.n, &sink, observe, done);
+    benchmark::DoNotOptimize(sink);
+    n += spec.n;
+  }
+  st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
+}
+BENCHMARK(bare_lanes)->Name("bare/lanes")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(bare<CvodeStepper<ReducedModel>>)->Name("bare/cvode")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(bare<OdeintStepper<ReducedModel>>)->Name("bare/odeint")->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -246,6 +246,54 @@ TEST(Sweep, FastPathClassifiesAsTheReference) {
   EXPECT_GT(fates[Fate::undecided], 0);
 }
 
+// The SIMD lanes run, per lane, the scalar odeint backend's algorithm; only
+// libmvec's trigonometry (<= 4 ulp) differs from libm's. On the 1024-sample
+// sweep above every fate is the same, and the times, peaks and convergence
+// times agree to what rounding amplified over a 60 s run allows (1e-6 relative,
+// measured 1e-9). Also: the lanes' rows do not depend on the thread count.
+TEST(Sweep, LanesClassifyAsTheScalarBackend) {
+  Config c = scenario("fig8");
+  c.integrator.horizon = 60;
+  RoaSpec spec;
+  spec.n = 1024;
+  spec.eps1 = {-85 * std::numbers::pi / 180, 85 * std::numbers::pi / 180};
+  spec.eps2 = spec.eps1;
+  spec.d_hat = {0.097, 2.425};
+  spec.backend = Backend::odeint;
+  spec.lanes = false;
+  const auto scalar = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
+  spec.lanes = true;
+  RoaSweep sweep(c.params, c.integrator, spec);
+  if (!sweep.lanes()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  const auto lanes = sweep.run_chunk(0, spec.n);
+  ASSERT_EQ(scalar.size(), lanes.size());
+  auto near = [](double a, double b) { return (std::isnan(a) && std::isnan(b)) || std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(a)); };
+  double worst = 0;
+  for (std::size_t i = 0; i < scalar.size(); ++i) {
+    const RoaRow &s = scalar[i], &l = lanes[i];
+    EXPECT_EQ(s.fate, l.fate) << "sample " << i << ": " << s.reason << " | " << l.reason;
+    EXPECT_TRUE(near(s.t_end, l.t_end)) << i << ": " << s.t_end << " vs " << l.t_end;
+    EXPECT_TRUE(near(s.t_converge, l.t_converge)) << i << ": " << s.t_converge << " vs " << l.t_converge;
+    if (s.fate != Fate::singular) {  // at a singular set the last sample's force is unbounded
+      EXPECT_TRUE(near(s.peak_df, l.peak_df)) << i << ": " << s.peak_df << " vs " << l.peak_df << " " << s.reason;
+      EXPECT_TRUE(near(s.peak_speed, l.peak_speed)) << i;
+    }
+    EXPECT_EQ(s.reason.substr(0, s.reason.find(" at t =")), l.reason.substr(0, l.reason.find(" at t =")));
+    if (std::isfinite(s.t_end)) worst = std::max(worst, std::abs(s.t_end - l.t_end));
+  }
+  RecordProperty("worst_t_end_gap", std::to_string(worst));
+  std::printf("worst t_end gap %.3g s\n", worst);
+  omp_set_num_threads(1);
+  const auto one = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
+  omp_set_num_threads(2);
+  const auto two = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].t_end, two[i].t_end) << i;
+    EXPECT_EQ(one[i].peak_df, two[i].peak_df) << i;
+    EXPECT_EQ(one[i].reason, two[i].reason) << i;
+  }
+}
+
 // A graze: from this start (k_delta = 1) f touches 0 at t = 1.59413 s (both
 // backends at rtol 1e-12 agree) in a dip shallower than odeint's steps at
 // rtol 1e-8; the interior event scan finds it.

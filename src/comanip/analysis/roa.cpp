@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "comanip/integrate/batch_problem.hpp"
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
@@ -220,49 +221,105 @@ RoaClassifier::RoaClassifier(const ModelParams& p, const IntegratorOptions& opt,
     : impl_(new Impl(p, opt, spec, cert)) {}
 RoaClassifier::~RoaClassifier() { delete impl_; }
 
-RoaRow RoaClassifier::classify(long index, double eps1, double eps2, double d_hat) {
-  Impl& m = *impl_;
-  const double delta = 1.0 / m.p.plant.d;
+namespace {
+
+/// One row along its trajectory: the start's sets, the peaks and the last time
+/// outside the tolerances at the output samples, then the fate from how the
+/// run ended. Shared by the scalar backends and the lanes.
+struct RowRecorder {
+  const ModelParams* p;
+  const RoaSpec* spec;
+  const RoaModel* model;
   RoaRow row;
-  row.index = index;
-  row.eps1 = eps1;
-  row.eps2 = eps2;
-  row.d_hat = d_hat;
-  row.in_43 = condition_43(eps1, eps2, 1.0 / d_hat, delta);
-  row.in_certified = m.cert.contains(eps1, eps2, 1.0 / d_hat, m.p);
-  row.t_converge = nan;
-  if (row.in_certified && m.spec.stop_certified && m.p.adapt.active(0.0)) {
-    row.fate = Fate::certified;
-    return row;
-  }
+  RowRecorder(const ModelParams& pp, const RoaSpec& s, const RoaModel& m) : p(&pp), spec(&s), model(&m) {}
+
   double last_out = 0;  // last sample time outside the tolerances
   bool inside = false;
-  auto observe = [&](double t, const ReducedModel::State& x) {
-    const auto e = m.model.errors(t, x);
-    const auto ft = force_terms(e, m.p.force);
+
+  /// True when the start's fate is known without integrating (inside the certified set).
+  bool begin(long index, double eps1, double eps2, double d_hat, const CertifiedSet& cert) {
+    row = RoaRow{};
+    row.index = index;
+    row.eps1 = eps1;
+    row.eps2 = eps2;
+    row.d_hat = d_hat;
+    row.in_43 = condition_43(eps1, eps2, 1.0 / d_hat, 1.0 / p->plant.d);
+    row.in_certified = cert.contains(eps1, eps2, 1.0 / d_hat, *p);
+    row.t_converge = nan;
+    last_out = 0;
+    inside = false;
+    if (row.in_certified && spec->stop_certified && p->adapt.active(0.0)) {
+      row.fate = Fate::certified;
+      return true;
+    }
+    return false;
+  }
+
+  void observe(double t, const ReducedModel::State& x) {
+    const auto e = model->errors(t, x);
+    const auto ft = force_terms(e, p->force);
     row.peak_df = std::max({row.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
-    const double s1 = std::hypot(e.v_o - e.v_omega_hat, m.p.force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
-    const double s2 = std::hypot(e.v_o + e.v_omega_hat, m.p.force.k_p2 * ft.df2);
+    const double s1 = std::hypot(e.v_o - e.v_omega_hat, p->force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
+    const double s2 = std::hypot(e.v_o + e.v_omega_hat, p->force.k_p2 * ft.df2);
     row.peak_speed = std::max({row.peak_speed, s1, s2});
-    inside = std::abs(x[0]) <= m.spec.tol_eps && std::abs(x[1]) <= m.spec.tol_eps &&
-             std::abs(1.0 / x[2] - m.p.plant.d) <= m.spec.tol_d * m.p.plant.d;
+    inside = std::abs(x[0]) <= spec->tol_eps && std::abs(x[1]) <= spec->tol_eps &&
+             std::abs(1.0 / x[2] - p->plant.d) <= spec->tol_d * p->plant.d;
     if (!inside) last_out = t;
-  };
+  }
+
+  void finish(Status status, double t_end, const std::string& message) {
+    row.t_end = t_end;
+    switch (status) {
+      case Status::completed:
+        row.fate = inside ? Fate::converged : Fate::undecided;
+        if (inside) row.t_converge = last_out;
+        break;
+      case Status::target_reached: row.fate = Fate::certified; break;
+      case Status::singular_set: row.fate = Fate::singular; break;
+      case Status::domain_exit: row.fate = Fate::domain_exit; break;
+      default: row.fate = Fate::failure; break;
+    }
+    if (row.fate != Fate::converged && row.fate != Fate::certified) row.reason = message;
+  }
+
+  /// The lanes' outcome as run() would have reported it (status, message; integrate.hpp, odeint.hpp).
+  void finish(const batch::Outcome& o, long max_steps) {
+    const auto at = [&](const std::string& what) { return fmt::format("{} at t = {:.9g} s", what, o.t_end); };
+    switch (o.end) {
+      case batch::End::completed: return finish(Status::completed, o.t_end, "");
+      case batch::End::event:
+      case batch::End::event_underflow: {
+        std::array<bool, RoaModel::n_events> fired{};
+        std::string names;
+        for (int i = 0; i < RoaModel::n_events; ++i) {
+          fired[static_cast<std::size_t>(i)] = o.fired[i];
+          if (!o.fired[i]) continue;
+          if (!names.empty()) names += ',';
+          names += RoaModel::event_names[static_cast<std::size_t>(i)];
+        }
+        return finish(RoaModel::event_status(fired), o.t_end, at("event " + names));
+      }
+      case batch::End::step_limit:
+        return finish(Status::step_limit, o.t_end, at(fmt::format("max_steps = {} reached", max_steps)));
+      case batch::End::non_finite: return finish(Status::non_finite, o.t_end, at("state or right-hand side not finite"));
+      case batch::End::underflow:
+        return finish(Status::solver_failure, o.t_end, at(fmt::format("step size underflow ({:.3g} s)", o.dt)));
+      case batch::End::initial_non_finite: return finish(Status::non_finite, o.t_end, "initial state not finite");
+    }
+  }
+};
+
+}  // namespace
+
+RoaRow RoaClassifier::classify(long index, double eps1, double eps2, double d_hat) {
+  Impl& m = *impl_;
+  RowRecorder rec(m.p, m.spec, m.model);
+  if (rec.begin(index, eps1, eps2, d_hat, m.cert)) return rec.row;
+  auto observe = [&](double t, const ReducedModel::State& x) { rec.observe(t, x); };
   const auto x0 = ReducedModel::initial_state({eps1, eps2, d_hat, 0.0});
   const auto r = m.cvode ? run(m.model, *m.cvode, x0, m.opt, observe) : run(m.model, *m.odeint, x0, m.opt, observe);
-  row.t_end = r.t_end;
-  switch (r.status) {
-    case Status::completed:
-      row.fate = inside ? Fate::converged : Fate::undecided;
-      if (inside) row.t_converge = last_out;
-      break;
-    case Status::target_reached: row.fate = Fate::certified; break;
-    case Status::singular_set: row.fate = Fate::singular; break;
-    case Status::domain_exit: row.fate = Fate::domain_exit; break;
-    default: row.fate = Fate::failure; break;
-  }
-  if (row.fate != Fate::converged && row.fate != Fate::certified) row.reason = r.message;
-  return row;
+  rec.finish(r.status, r.t_end, r.message);
+  return rec.row;
 }
 
 void RoaSummary::add(const RoaRow& r) {
@@ -295,16 +352,61 @@ const RoaSpec& validated(const RoaSpec& spec, const ModelParams& p, const Integr
 }  // namespace
 
 RoaSweep::RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec)
-    : spec_(validated(spec, p, opt)),
+    : p_(p),
+      opt_(opt),
+      spec_(validated(spec, p, opt)),
       cert_(certified_set(p, opt.horizon, spec.ideal_sensing)),
       points_(spec.sampler, spec.grid, spec.n, spec.seed) {
+  if (spec.lanes && spec.backend == Backend::odeint)
+    lanes_ = batch_problem(p, opt, spec.stop_certified ? cert_.level : -1.0, spec.ideal_sensing);
   const int threads = std::max(1, omp_get_max_threads());
   for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<RoaClassifier>(p, opt, spec_, cert_));
+}
+
+void RoaSweep::run_lanes(long start, long n, std::vector<RoaRow>& rows) const {
+  const long block = 128;
+  const long n_blocks = (n + block - 1) / block;
+  const int threads = static_cast<int>(workers_.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (long b = 0; b < n_blocks; ++b) {
+    const RoaModel model(p_, spec_.stop_certified ? cert_.level : -1.0, spec_.ideal_sensing);
+    struct Block {
+      std::vector<RowRecorder> recs;
+      std::vector<long> slot;
+      long max_steps;
+    } blk{{}, {}, opt_.max_steps};
+    std::vector<double> x0;
+    for (long k = b * block; k < std::min(n, (b + 1) * block); ++k) {
+      const auto x = roa_point(spec_, points_, start + k);
+      RowRecorder rec(p_, spec_, model);
+      if (rec.begin(start + k, x[0], x[1], x[2], cert_)) {
+        rows[static_cast<std::size_t>(k)] = rec.row;
+        continue;
+      }
+      const auto s = ReducedModel::initial_state({x[0], x[1], x[2], 0.0});
+      x0.insert(x0.end(), s.data(), s.data() + s.size());
+      blk.recs.push_back(rec);
+      blk.slot.push_back(k);
+    }
+    auto observe = [](void* ctx, long i, double t, const double* x) {
+      static_cast<Block*>(ctx)->recs[static_cast<std::size_t>(i)].observe(t, ReducedModel::State(x[0], x[1], x[2], x[3]));
+    };
+    auto done = [](void* ctx, long i, const batch::Outcome& o) {
+      auto* bk = static_cast<Block*>(ctx);
+      bk->recs[static_cast<std::size_t>(i)].finish(o, bk->max_steps);
+    };
+    batch::integrate(*lanes_, x0.data(), static_cast<long>(blk.recs.size()), &blk, observe, done);
+    for (std::size_t j = 0; j < blk.recs.size(); ++j) rows[static_cast<std::size_t>(blk.slot[j])] = blk.recs[j].row;
+  }
 }
 
 std::vector<RoaRow> RoaSweep::run_chunk(long start, long n) {
   n = std::max(0L, std::min(n, size() - start));
   std::vector<RoaRow> rows(static_cast<std::size_t>(n));
+  if (lanes_) {
+    run_lanes(start, n, rows);
+    return rows;
+  }
   const int threads = static_cast<int>(workers_.size());
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
   for (long k = 0; k < n; ++k) {

@@ -27,10 +27,12 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "comanip/analysis/sampling.hpp"
+#include "comanip/integrate/batch.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/model/parameters.hpp"
 
@@ -53,6 +55,7 @@ struct RoaSpec {
   bool stop_certified = true;  ///< stop a trajectory once it enters the certified set
   bool ideal_sensing = false;  ///< arms know eps exactly: f = 0 is no singular set (the paper's proof of (43))
   Backend backend = Backend::cvode;  ///< odeint is the fast path (bench/), cvode the reference
+  bool lanes = true;  ///< with odeint: integrate 4 starts at once in SIMD lanes (integrate/batch.hpp) where the CPU can
   long size() const;
   void validate() const;     ///< throws std::invalid_argument naming the field
 };
@@ -119,17 +122,25 @@ struct RoaSummary {
 /// CVODE memory) per OpenMP thread. run_chunk() classifies samples
 /// [start, start + n) in parallel and returns them in index order, so results do
 /// not depend on the thread count, and chunks can be spread over processes.
+/// With spec.lanes and odeint, blocks of 128 samples go through the SIMD lanes
+/// (the same Dormand-Prince and events, 4 trajectories per instruction).
 class RoaSweep {
  public:
   RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec);  ///< validates
   long size() const { return points_.size(); }
   const CertifiedSet& certified() const { return cert_; }
+  /// True when the trajectories run in SIMD lanes (spec.lanes, odeint, and a CPU and problem they can run).
+  bool lanes() const { return lanes_.has_value(); }
   std::vector<RoaRow> run_chunk(long start, long n);
 
  private:
+  void run_lanes(long start, long n, std::vector<RoaRow>& rows) const;
+  ModelParams p_;
+  IntegratorOptions opt_;
   RoaSpec spec_;
   CertifiedSet cert_;
   SamplePoints points_;
+  std::optional<batch::Problem> lanes_;
   std::vector<std::unique_ptr<RoaClassifier>> workers_;
 };
 

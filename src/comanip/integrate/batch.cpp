@@ -1,0 +1,80 @@
+#include "comanip/integrate/batch.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <vector>
+
+#include "comanip/integrate/batch_problem.hpp"
+#include "comanip/model/events.hpp"
+
+namespace comanip {
+namespace batch {
+
+bool available() {
+#if defined(__x86_64__)
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  return false;
+#endif
+}
+
+void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done) {
+  if (!available()) throw std::logic_error("batch::integrate: this CPU has no AVX2 and FMA (check batch::available())");
+  integrate_avx2(p, x0, n, ctx, observe, done);
+}
+
+}  // namespace batch
+
+namespace {
+batch::SignalSpec spec(const Signal& s) {
+  batch::SignalSpec r{};
+  r.kind = s.kind == Signal::Kind::sinusoid ? 1 : s.kind == Signal::Kind::step ? 2 : 0;
+  r.value = s.value;
+  r.amplitude = s.amplitude;
+  r.omega = s.omega;
+  r.phase = s.phase;
+  r.t_step = s.t_step;
+  return r;
+}
+}  // namespace
+
+std::optional<batch::Problem> batch_problem(const ModelParams& p, const IntegratorOptions& opt, double level,
+                                            bool ideal_sensing) {
+  if (!batch::available() || p.motion.v_o.kind == Signal::Kind::custom ||
+      p.motion.phi_dot.kind == Signal::Kind::custom)
+    return std::nullopt;
+  batch::Problem b{};
+  b.delta = 1.0 / p.plant.d;
+  b.k_p1 = p.force.k_p1;
+  b.k_p2 = p.force.k_p2;
+  b.f_d = p.force.f_d;
+  b.psi_printed = p.variants.psi == Variants::Psi::printed;
+  b.adapt_enabled = p.adapt.enabled;
+  b.k_eps1 = p.adapt.k_eps1;
+  b.k_eps2 = p.adapt.k_eps2;
+  b.k_delta = p.adapt.k_delta;
+  b.t_on = p.adapt.t_on;
+  b.t_off = p.adapt.t_off;
+  b.v_o = spec(p.motion.v_o);
+  b.phi_dot = spec(p.motion.phi_dot);
+  b.level = level;
+  b.ideal_sensing = ideal_sensing;
+  b.rtol = opt.rtol;
+  b.atol = opt.atol;
+  b.horizon = opt.horizon;
+  b.dt_out = opt.dt_out;
+  b.max_steps = opt.max_steps;
+  // the segment ends of run() (integrate.hpp): breakpoints in (0, T), sorted, then T
+  std::vector<double> stops;
+  for (double t : breakpoints(p))
+    if (t > 0 && t < opt.horizon) stops.push_back(t);
+  std::sort(stops.begin(), stops.end());
+  stops.erase(std::unique(stops.begin(), stops.end()), stops.end());
+  stops.push_back(opt.horizon);
+  if (stops.size() > std::size(b.stops)) return std::nullopt;
+  std::copy(stops.begin(), stops.end(), b.stops);
+  b.n_stops = static_cast<int>(stops.size());
+  return b;
+}
+
+}  // namespace comanip

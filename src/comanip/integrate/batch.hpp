@@ -1,0 +1,80 @@
+#pragma once
+// Many starts of the reduced closed loop (33)-(39) at once: Dormand-Prince 5(4)
+// in SIMD lanes (AVX2, 4 doubles), one trajectory per lane, each lane with its
+// own time, step size and step control. A lane that ends (horizon, event,
+// failure) takes the next start, so the lanes stay full.
+//
+// Per lane this is the algorithm of OdeintStepper driven by run() (odeint.hpp,
+// integrate.hpp), written again over lanes: the same tableau, error test
+// max_i |err_i| / (atol + rtol |x_i|) <= 1, step-size rule, dense output,
+// breakpoint restarts, output grid, event scan at the step's end and n_scan = 3
+// interior points, Illinois root location, and underflow-at-a-root events. The
+// only arithmetic difference is trigonometry and pow from glibc's libmvec
+// (<= 4 ulp) instead of libm. Lanes never mix: a trajectory's numbers do not
+// depend on which lane it ran in or with which other starts, so results are
+// the same for any thread count or batch composition.
+//
+// The events are RoaModel's (analysis/roa.cpp): cos eps1, cos eps2, delta_hat,
+// f while adapting (1 with ideal sensing), V_w - c* while adapting (1 if c* <= 0).
+//
+// The kernel (batch_avx2.cpp) is compiled with -mavx2 -mfma, so nothing it
+// defines may be shared with code compiled for plain x86-64: this header has no
+// inline functions, no templates and only trivial aggregates (value-initialise
+// them with {}), and the kernel includes nothing but it and <immintrin.h>.
+#include <cstdint>
+
+namespace comanip::batch {
+
+/// A Signal (model/signal.hpp) of kind constant (0), sinusoid (1) or step (2).
+struct SignalSpec {
+  int kind;
+  double value, amplitude, omega, phase, t_step;
+};
+
+struct Problem {
+  // model
+  double delta;                        ///< 1 / d
+  double k_p1, k_p2, f_d;      ///< (19)-(21)
+  bool psi_printed;                ///< Variants::Psi::printed
+  bool adapt_enabled;
+  double k_eps1, k_eps2, k_delta, t_on, t_off;  ///< (37), active on [t_on, t_off)
+  SignalSpec v_o, phi_dot;
+  double level;                       ///< c*; <= 0: no certified-set event
+  bool ideal_sensing;              ///< no f = 0 event
+  // numerics (IntegratorOptions) and the run's segment ends (breakpoints in (0, T), then T)
+  double rtol, atol, horizon, dt_out;
+  long max_steps;
+  double stops[8];
+  int n_stops;
+};
+
+enum class End : std::int8_t { completed, event, event_underflow, step_limit, non_finite, underflow, initial_non_finite };
+
+struct Outcome {
+  End end;
+  double t_end;
+  double x_end[4];
+  bool fired[5];    ///< events whose root was reached (End::event, End::event_underflow)
+  double dt;         ///< the step size that underflowed (End::underflow)
+  long steps, rhs_evals, error_test_failures;
+};
+
+/// Called at every output time (as run()'s observer) and at an event or failure.
+using Observe = void (*)(void* ctx, long i, double t, const double* x);
+/// Called once per start when its run ends.
+using Done = void (*)(void* ctx, long i, const Outcome& o);
+
+/// True when this CPU and build can run the lanes (x86-64 with AVX2 and FMA).
+bool available();
+
+/// The AVX2 kernel; call integrate(), which checks available().
+void integrate_avx2(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
+
+/// The lanes' sin and cos of x[0..n) (for their test); needs available().
+void sincos_avx2(const double* x, double* s, double* c, long n);
+
+/// Integrates the starts x0[4 i .. 4 i + 3] (eps1, eps2, delta_hat, phi_o), i in [0, n).
+/// Callbacks for one start come in time order; starts may interleave.
+void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
+
+}  // namespace comanip::batch
