@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "comanip/analysis/roa.hpp"
+#include "comanip/integrate/batch.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/simulate.hpp"
@@ -31,7 +32,7 @@ struct RoaOptions {
   long samples = 4096;
   std::uint64_t seed = 1;
   double tol_eps_deg = 0.5, tol_d = 0.02;
-  bool resume = false, no_stop = false, ideal_sensing = false;
+  bool resume = false, no_stop = false, ideal_sensing = false, no_lanes = false;
 };
 
 Range parse_range(const std::string& name, const std::string& s, double scale) {
@@ -72,7 +73,7 @@ std::array<long, 3> parse_grid(const std::string& s) {
   return g;
 }
 
-std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cert) {
+std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cert, const std::string& lanes) {
   Metadata m{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "roa"},
              {"scenario", c.scenario}, {"roa.sampler", to_string(spec.sampler)},
              {"roa.samples", std::to_string(spec.size())}, {"roa.seed", std::to_string(spec.seed)},
@@ -83,7 +84,7 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
              {"roa.tol_eps_deg", fmt::format("{}", deg(spec.tol_eps))}, {"roa.tol_d", fmt::format("{}", spec.tol_d)},
              {"roa.stop_certified", spec.stop_certified ? "true" : "false"},
              {"roa.ideal_sensing", spec.ideal_sensing ? "true" : "false"},
-             {"roa.integrator", to_string(spec.backend)},
+             {"roa.integrator", to_string(spec.backend)}, {"roa.lanes", lanes},
              {"certified.level", fmt::format("{}", cert.level)}, {"certified.level_eps", fmt::format("{}", cert.level_eps)},
              {"certified.level_delta", fmt::format("{}", cert.level_delta)},
              {"certified.level_force", fmt::format("{}", cert.level_force)}, {"certified.refine", cert.refine}};
@@ -220,10 +221,11 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.tol_d = o.tol_d;
   spec.stop_certified = !o.no_stop;
   spec.ideal_sensing = o.ideal_sensing;
+  spec.lanes = !o.no_lanes;
   spec.backend = c.backend;  // --set run.integrator=odeint for the fast path
   RoaSweep sweep(c.params, c.integrator, spec);
   const CertifiedSet& cert = sweep.certified();
-  const std::string head = header(c, spec, cert);
+  const std::string head = header(c, spec, cert, sweep.lanes() ? batch::kernel_name(batch::Kernel::best) : "off");
   const std::string partial = o.out + ".partial";
   const long chunk = 1024;
   const long total = sweep.size();
@@ -324,6 +326,8 @@ std::function<int()> add_roa(CLI::App& app) {
   sub->add_flag("--no-stop-certified", o->no_stop, "integrate to the horizon even inside the certified set");
   sub->add_flag("--ideal-sensing", o->ideal_sensing,
                 "the arms know eps exactly, so f = 0 is no singular set (the setting of the paper's proof)");
+  sub->add_flag("--no-lanes", o->no_lanes,
+                "with run.integrator = odeint: one trajectory at a time instead of SIMD lanes (AVX2 / AVX-512)");
   sub->add_flag("--resume", o->resume, "continue OUT.partial from an interrupted run with the same settings");
   sub->add_option("--out", o->out, "output CSV")->capture_default_str();
   return [o] { return run_roa_cmd(*o); };

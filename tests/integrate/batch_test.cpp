@@ -1,6 +1,7 @@
-// The SIMD lanes (integrate/batch.hpp): their trigonometry against libm, and
-// single trajectories against the scalar odeint backend, whose algorithm they
-// run per lane. Sweeps through the lanes: tests/analysis/roa_test.cpp.
+// The SIMD lanes (integrate/batch.hpp): their trigonometry against libm, the
+// AVX2 and AVX-512 kernels against each other, and a lane against the scalar
+// odeint backend, whose algorithm every lane runs. Whole sweeps through the
+// lanes against the scalar backend: tests/analysis/roa_test.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,39 +9,155 @@
 #include <vector>
 
 #include "comanip/integrate/batch.hpp"
+#include "comanip/integrate/batch_problem.hpp"
+#include "comanip/integrate/integrate.hpp"
+#include "comanip/io/scenarios.hpp"
+#include "comanip/model/reduced.hpp"
 
 namespace comanip {
 namespace {
 
+std::vector<batch::Kernel> kernels() {
+  std::vector<batch::Kernel> k;
+  if (batch::best_kernel() == batch::Kernel::avx512) k.push_back(batch::Kernel::avx512);
+  if (batch::available()) k.push_back(batch::Kernel::avx2);
+  return k;
+}
+
 // |error| <= 1 ulp of 1 (2.2e-16) against libm over the angles the model meets
-// (|eps| < pi/2, stages beyond), the motion's phase omega t (t <= 1e4 s), and
-// past 1e5, where the lanes switch to libmvec.
+// (|eps| < pi/2, and stages beyond), the motion's phase omega t (t <= 1e4 s),
+// and <= 4 ulp past 1e5, where the lanes hand over to libmvec.
 TEST(LaneTrig, SinCosAgreeWithLibm) {
-  if (!batch::available()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   std::mt19937_64 rng(7);
   std::vector<double> x;
   for (double hi : {1.0, 4.0, 100.0, 3e3, 1e5, 1e7}) {
     std::uniform_real_distribution<double> u(-hi, hi);
     for (int i = 0; i < 20000; ++i) x.push_back(u(rng));
   }
-  for (int k = -8; k <= 8; ++k) x.push_back(k * M_PI / 4);  // quadrant edges
+  for (int k = -8; k <= 8; ++k) x.push_back(k * std::numbers::pi / 4);  // quadrant edges
   x.push_back(0.0);
   x.push_back(-0.0);
-  std::vector<double> s(x.size()), c(x.size());
-  batch::sincos_avx2(x.data(), s.data(), c.data(), static_cast<long>(x.size()));
-  double worst = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double scale = std::abs(x[i]) > 1e5 ? 4 : 1;  // libmvec: <= 4 ulp
-    EXPECT_LE(std::abs(s[i] - std::sin(x[i])), scale * 2.3e-16) << "sin " << x[i];
-    EXPECT_LE(std::abs(c[i] - std::cos(x[i])), scale * 2.3e-16) << "cos " << x[i];
-    if (std::abs(x[i]) <= 1e5) worst = std::max({worst, std::abs(s[i] - std::sin(x[i])), std::abs(c[i] - std::cos(x[i]))});
+  for (batch::Kernel k : kernels()) {
+    std::vector<double> s(x.size()), c(x.size());
+    batch::sincos(x.data(), s.data(), c.data(), static_cast<long>(x.size()), k);
+    double worst = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double tol = (std::abs(x[i]) > 1e5 ? 4 : 1) * 2.3e-16;
+      EXPECT_LE(std::abs(s[i] - std::sin(x[i])), tol) << batch::kernel_name(k) << " sin " << x[i];
+      EXPECT_LE(std::abs(c[i] - std::cos(x[i])), tol) << batch::kernel_name(k) << " cos " << x[i];
+      if (std::abs(x[i]) <= 1e5) worst = std::max({worst, std::abs(s[i] - std::sin(x[i])), std::abs(c[i] - std::cos(x[i]))});
+    }
+    std::printf("%s: worst |error| for |x| <= 1e5: %.3g\n", batch::kernel_name(k), worst);
+    const std::vector<double> bad{NAN, INFINITY, -INFINITY, 1.0};
+    std::vector<double> sb(4), cb(4);
+    batch::sincos(bad.data(), sb.data(), cb.data(), 4, k);
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_TRUE(std::isnan(sb[i]) && std::isnan(cb[i])) << bad[i];
+    EXPECT_NEAR(sb[3], std::sin(1.0), 2.3e-16);
   }
-  std::printf("worst |error| for |x| <= 1e5: %.3g\n", worst);
-  const std::vector<double> bad{NAN, INFINITY, -INFINITY, 1.0};
-  std::vector<double> sb(4), cb(4);
-  batch::sincos_avx2(bad.data(), sb.data(), cb.data(), 4);
-  for (int i = 0; i < 3; ++i) EXPECT_TRUE(std::isnan(sb[static_cast<std::size_t>(i)]) && std::isnan(cb[static_cast<std::size_t>(i)]));
-  EXPECT_NEAR(sb[3], std::sin(1.0), 2.3e-16);
+}
+
+struct Runs {
+  std::vector<batch::Outcome> out;
+  std::vector<long> observed;
+};
+
+Runs run_lanes(const batch::Problem& p, const std::vector<double>& x0, batch::Kernel k) {
+  Runs r;
+  const long n = static_cast<long>(x0.size() / 4);
+  r.out.resize(static_cast<std::size_t>(n));
+  r.observed.resize(static_cast<std::size_t>(n));
+  auto observe = [](void* ctx, long i, double, const double*) { ++static_cast<Runs*>(ctx)->observed[static_cast<std::size_t>(i)]; };
+  auto done = [](void* ctx, long i, const batch::Outcome& o) { static_cast<Runs*>(ctx)->out[static_cast<std::size_t>(i)] = o; };
+  batch::integrate(p, x0.data(), n, &r, observe, done, k);
+  return r;
+}
+
+// One start per lane and more starts than lanes, from the fig8 start with
+// perturbations: every lane ends as the scalar odeint backend's run() on the
+// reduced model (no certified-set event) does, with the same number of steps,
+// right-hand sides and output samples, and final states within 1e-10 (the two
+// differ by libm's and the lanes' sin/cos rounding, amplified over 60 s).
+TEST(Lanes, EveryLaneIsTheScalarOdeintRun) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  Config c = scenario("fig8");
+  c.integrator.horizon = 60;
+  c.integrator.dt_out = 0.5;
+  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);  // ReducedModel's events
+  ASSERT_TRUE(prob);
+  const ReducedModel m(c.params);
+  std::vector<double> x0;
+  std::vector<RunResult<4>> ref;
+  for (int i = 0; i < 21; ++i) {
+    const auto s = ReducedModel::initial_state({0.3 * std::sin(i), -0.2 * std::cos(1.7 * i), 0.5 + 0.02 * i, 0.0});
+    x0.insert(x0.end(), s.data(), s.data() + 4);
+    long samples = 0;
+    ref.push_back(integrate(m, s, c.integrator, Backend::odeint, [&](double, const ReducedModel::State&) { ++samples; }));
+    ref.back().stats.rhs_evals = samples;  // the observer's count, compared below
+  }
+  for (batch::Kernel k : kernels()) {
+    const Runs r = run_lanes(*prob, x0, k);
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      const batch::Outcome& o = r.out[i];
+      EXPECT_EQ(o.end, batch::End::completed) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(o.steps, ref[i].stats.steps) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(r.observed[i], ref[i].stats.rhs_evals) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(o.t_end, ref[i].t_end);
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(o.x_end[j], ref[i].x_end[j], 1e-10) << batch::kernel_name(k) << " start " << i;
+    }
+  }
+}
+
+// A start that is not finite ends at once; a step limit ends a lane at its
+// max_steps-th step, as OdeintStepper's; the other lanes are not disturbed.
+TEST(Lanes, BadStartsAndStepLimitsEndOnlyTheirLane) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  Config c = scenario("fig8");
+  auto prob = batch_problem(c.params, c.integrator, -1.0, true);
+  ASSERT_TRUE(prob);
+  std::vector<double> x0{0.1, -0.05, 1 / 0.7, 0, NAN, 0, 1, 0, 0.1, -0.05, 1 / 0.7, 0};
+  for (batch::Kernel k : kernels()) {
+    const Runs r = run_lanes(*prob, x0, k);
+    EXPECT_EQ(r.out[1].end, batch::End::initial_non_finite);
+    EXPECT_EQ(r.observed[1], 0);
+    EXPECT_EQ(r.out[0].end, batch::End::completed);
+    EXPECT_EQ(r.out[0].t_end, r.out[2].t_end);
+    for (int j = 0; j < 4; ++j) EXPECT_EQ(r.out[0].x_end[j], r.out[2].x_end[j]);  // lanes do not mix
+    batch::Problem limited = *prob;
+    limited.max_steps = 25;
+    const Runs l = run_lanes(limited, x0, k);
+    EXPECT_EQ(l.out[0].end, batch::End::step_limit);
+    EXPECT_EQ(l.out[0].steps, 25);
+  }
+}
+
+// The two kernels run the same arithmetic on different register widths: on
+// 512 starts over the region-of-attraction box every end is the same and the
+// end times agree to rounding.
+TEST(Lanes, KernelsAgree) {
+  if (batch::best_kernel() != batch::Kernel::avx512) GTEST_SKIP() << "needs AVX-512 to compare with AVX2";
+  Config c = scenario("fig8");
+  auto prob = batch_problem(c.params, c.integrator, 0.04, false);
+  ASSERT_TRUE(prob);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> e(-1.4, 1.4), d(0.1, 2.0);
+  std::vector<double> x0;
+  for (int i = 0; i < 512; ++i) x0.insert(x0.end(), {e(rng), e(rng), 1 / d(rng), 0.0});
+  const Runs a = run_lanes(*prob, x0, batch::Kernel::avx2), b = run_lanes(*prob, x0, batch::Kernel::avx512);
+  for (std::size_t i = 0; i < a.out.size(); ++i) {
+    EXPECT_EQ(a.out[i].end, b.out[i].end) << i;
+    EXPECT_NEAR(a.out[i].t_end, b.out[i].t_end, 1e-9 * std::max(1.0, a.out[i].t_end)) << i;
+    for (int j = 0; j < 5; ++j) EXPECT_EQ(a.out[i].fired[j], b.out[i].fired[j]) << i;
+  }
+}
+
+TEST(Lanes, AnUnrunnableKernelIsAnError) {
+  batch::Problem p{};
+  std::vector<double> x0{0, 0, 1, 0};
+  EXPECT_THROW(batch::integrate(p, x0.data(), 1, nullptr, nullptr, nullptr, batch::Kernel::none), std::invalid_argument);
+  if (batch::best_kernel() != batch::Kernel::avx512) {
+    EXPECT_THROW(batch::integrate(p, x0.data(), 1, nullptr, nullptr, nullptr, batch::Kernel::avx512), std::invalid_argument);
+  }
 }
 
 }  // namespace

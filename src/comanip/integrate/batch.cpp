@@ -1,6 +1,7 @@
 #include "comanip/integrate/batch.hpp"
 
 #include <algorithm>
+#include <fmt/format.h>
 #include <stdexcept>
 #include <vector>
 
@@ -10,17 +11,44 @@
 namespace comanip {
 namespace batch {
 
-bool available() {
+Kernel best_kernel() {
 #if defined(__x86_64__)
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-#else
-  return false;
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))
+    return Kernel::avx512;
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return Kernel::avx2;
 #endif
+  return Kernel::none;
 }
 
-void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done) {
-  if (!available()) throw std::logic_error("batch::integrate: this CPU has no AVX2 and FMA (check batch::available())");
-  integrate_avx2(p, x0, n, ctx, observe, done);
+const char* kernel_name(Kernel k) {
+  switch (k == Kernel::best ? best_kernel() : k) {
+    case Kernel::avx512: return "avx512 x8";
+    case Kernel::avx2: return "avx2 x4";
+    default: return "none";
+  }
+}
+
+bool available() { return best_kernel() != Kernel::none; }
+
+namespace {
+Kernel runnable(Kernel k) {
+  const Kernel best = best_kernel();
+  if (k == Kernel::best) k = best;
+  if (k == Kernel::none || static_cast<int>(k) > static_cast<int>(best))
+    throw std::invalid_argument(fmt::format("batch: this CPU cannot run the {} lanes (best: {})", kernel_name(k),
+                                            kernel_name(best)));
+  return k;
+}
+}  // namespace
+
+void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done, Kernel k) {
+  if (runnable(k) == Kernel::avx512) avx512::integrate(p, x0, n, ctx, observe, done);
+  else avx2::integrate(p, x0, n, ctx, observe, done);
+}
+
+void sincos(const double* x, double* s, double* c, long n, Kernel k) {
+  if (runnable(k) == Kernel::avx512) avx512::sincos(x, s, c, n);
+  else avx2::sincos(x, s, c, n);
 }
 
 }  // namespace batch

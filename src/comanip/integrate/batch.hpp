@@ -1,7 +1,7 @@
 #pragma once
 // Many starts of the reduced closed loop (33)-(39) at once: Dormand-Prince 5(4)
-// in SIMD lanes (AVX2, 4 doubles), one trajectory per lane, each lane with its
-// own time, step size and step control. A lane that ends (horizon, event,
+// in SIMD lanes (AVX-512: 8 doubles per register, or AVX2: 4), one trajectory
+// per lane, each lane with its own time, step size and step control. A lane that ends (horizon, event,
 // failure) takes the next start, so the lanes stay full.
 //
 // Per lane this is the algorithm of OdeintStepper driven by run() (odeint.hpp,
@@ -17,7 +17,9 @@
 // The events are RoaModel's (analysis/roa.cpp): cos eps1, cos eps2, delta_hat,
 // f while adapting (1 with ideal sensing), V_w - c* while adapting (1 if c* <= 0).
 //
-// The kernel (batch_avx2.cpp) is compiled with -mavx2 -mfma, so nothing it
+// The kernel (batch_kernel.hpp, compiled by batch_avx2.cpp with -mavx2 -mfma
+// and by batch_avx512.cpp with AVX-512 too) runs only where the CPU has that
+// instruction set, so nothing it
 // defines may be shared with code compiled for plain x86-64: this header has no
 // inline functions, no templates and only trivial aggregates (value-initialise
 // them with {}), and the kernel includes nothing but it and <immintrin.h>.
@@ -64,17 +66,32 @@ using Observe = void (*)(void* ctx, long i, double t, const double* x);
 /// Called once per start when its run ends.
 using Done = void (*)(void* ctx, long i, const Outcome& o);
 
-/// True when this CPU and build can run the lanes (x86-64 with AVX2 and FMA).
+/// The instruction sets the lanes are built for; best: the widest this CPU has.
+enum class Kernel : std::int8_t { none, avx2, avx512, best };
+
+/// The widest kernel this CPU (and build) can run, or Kernel::none.
+Kernel best_kernel();
+/// "avx512 x8", "avx2 x4" or "none".
+const char* kernel_name(Kernel k);
+/// True when best_kernel() is not Kernel::none.
 bool available();
 
-/// The AVX2 kernel; call integrate(), which checks available().
-void integrate_avx2(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
+/// Integrates the starts x0[4 i .. 4 i + 3] (eps1, eps2, delta_hat, phi_o), i in [0, n),
+/// on kernel k (best: best_kernel()). Callbacks for one start come in time order;
+/// starts may interleave. Throws std::invalid_argument if this CPU cannot run k.
+void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done,
+               Kernel k = Kernel::best);
 
-/// The lanes' sin and cos of x[0..n) (for their test); needs available().
-void sincos_avx2(const double* x, double* s, double* c, long n);
+/// Kernel k's sin and cos of x[0..n) (for their test).
+void sincos(const double* x, double* s, double* c, long n, Kernel k = Kernel::best);
 
-/// Integrates the starts x0[4 i .. 4 i + 3] (eps1, eps2, delta_hat, phi_o), i in [0, n).
-/// Callbacks for one start come in time order; starts may interleave.
+namespace avx2 {
 void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
+void sincos(const double* x, double* s, double* c, long n);
+}  // namespace avx2
+namespace avx512 {
+void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
+void sincos(const double* x, double* s, double* c, long n);
+}  // namespace avx512
 
 }  // namespace comanip::batch

@@ -1,0 +1,681 @@
+// The lanes of batch.hpp: Dormand-Prince 5(4) on W trajectories per SIMD
+// register. Included once per instruction set by batch_avx2.cpp (W = 4) and
+// batch_avx512.cpp (W = 8), each compiled for its own (src/CMakeLists.txt), with
+//   COMANIP_LANE_WIDTH  W
+//   COMANIP_LANE_NS     the namespace of that TU's integrate() and sincos()
+// Includes nothing that code for plain x86-64 could share (see batch.hpp).
+#include "comanip/integrate/batch.hpp"
+
+#if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+
+// glibc's libmvec, AVX2 variants (x86-64 vector function ABI, <= 4 ulp): pow,
+// and sin and cos beyond the range of vsincos below.
+extern "C" __m256d _ZGVdN4v_sin(__m256d);
+extern "C" __m256d _ZGVdN4v_cos(__m256d);
+extern "C" __m256d _ZGVdN4vv_pow(__m256d, __m256d);
+
+namespace comanip::batch::COMANIP_LANE_NS {
+namespace {
+
+constexpr int W = COMANIP_LANE_WIDTH;  ///< lanes: doubles per register
+typedef double V __attribute__((vector_size(8 * W)));
+typedef long long M __attribute__((vector_size(8 * W)));  ///< lane mask: all ones or zero per lane
+/// A comparison's result as a mask (GCC and clang name its element type differently).
+template <class C>
+M mask(C c) {
+  return (M)c;
+}
+
+V splat(double a) {
+  V r;
+  for (int l = 0; l < W; ++l) r[l] = a;
+  return r;
+}
+/// libmvec's 4-lane function f on every 4 lanes of x (and y).
+template <class F>
+V by4(F f, V x, V y = V{}) {
+  V r;
+  for (int j = 0; j < W; j += 4) {
+    __m256d a, b;
+    __builtin_memcpy(&a, reinterpret_cast<const double*>(&x) + j, sizeof a);
+    __builtin_memcpy(&b, reinterpret_cast<const double*>(&y) + j, sizeof b);
+    const __m256d c = f(a, b);
+    __builtin_memcpy(reinterpret_cast<double*>(&r) + j, &c, sizeof c);
+  }
+  return r;
+}
+V vsqrt(V x) {
+  return by4([](__m256d a, __m256d) { return _mm256_sqrt_pd(a); }, x);
+}
+#ifdef __AVX512F__
+extern "C" __m512d _ZGVeN8vv_pow(__m512d, __m512d);
+V vpow(V x, V y) { return (V)_ZGVeN8vv_pow((__m512d)x, (__m512d)y); }
+#else
+V vpow(V x, V y) {
+  return by4([](__m256d a, __m256d b) { return _ZGVdN4vv_pow(a, b); }, x, y);
+}
+#endif
+template <class C>
+V sel(C c, V a, V b) {
+  const M m = mask(c);
+  return (V)(((M)a & m) | ((M)b & ~m));
+}
+V vabs(V x) { return (V)((M)x & (M{} + 0x7fffffffffffffffLL)); }
+V vmin(V a, V b) { return sel(b < a, b, a); }  // std::min(a, b)
+V vmax(V a, V b) { return sel(a < b, b, a); }  // std::max(a, b)
+M is_finite(V x) { return mask(vabs(x) < splat(__builtin_inf())); }  // false for NaN and inf
+bool any(M m) {
+  for (int l = 0; l < W; ++l)
+    if (m[l]) return true;
+  return false;
+}
+
+
+/// sin and cos of every lane, |error| <= 1 ulp of 1 for |x| <= 1e5 (tests/integrate/batch_test.cpp).
+/// x = k pi/2 + r with |r| <= pi/4 (Cody-Waite in three parts, exact by FMA for
+/// |k| < 2^26), then Taylor polynomials to x^15 and x^16 on r (truncation
+/// < 7e-17 at pi/4) and the quadrant k mod 4. Lanes with |x| > 1e5 (no angle
+/// of this model; a diverging stage may produce one) take libmvec's values.
+[[gnu::always_inline]] inline void vsincos(V x, V& s, V& c) {
+  constexpr double two_over_pi = 0.6366197723675814, p1 = 1.5707963267948966, p2 = 6.123233995736766e-17,
+                   p3 = -1.4973849048591698e-33, magic = 6755399441055744.0;  // 1.5 * 2^52
+  const V kd = x * two_over_pi + magic;  // round to nearest: k sits in the low mantissa bits
+  const M q = (M)kd;
+  const V k = kd - magic;
+  V r = x - k * p1;  // contracted to FMAs
+  r = r - k * p2;
+  r = r - k * p3;
+  const V r2 = r * r;
+  V ps = splat(1.0 / 1307674368000.0);  // sin: r - r^3/3! + ... - r^15/15!
+  ps = ps * r2 - 1.0 / 6227020800.0;
+  ps = ps * r2 + 1.0 / 39916800.0;
+  ps = ps * r2 - 1.0 / 362880.0;
+  ps = ps * r2 + 1.0 / 5040.0;
+  ps = ps * r2 - 1.0 / 120.0;
+  ps = ps * r2 + 1.0 / 6.0;
+  const V sr = r - r * r2 * ps;
+  V pc = splat(1.0 / 20922789888000.0);  // cos: 1 - r^2/2! + ... + r^16/16!
+  pc = pc * r2 - 1.0 / 87178291200.0;
+  pc = pc * r2 + 1.0 / 479001600.0;
+  pc = pc * r2 - 1.0 / 3628800.0;
+  pc = pc * r2 + 1.0 / 40320.0;
+  pc = pc * r2 - 1.0 / 720.0;
+  pc = pc * r2 + 1.0 / 24.0;
+  pc = pc * r2 - 0.5;
+  const V cr = 1.0 + r2 * pc;
+  const M odd = (q & 1) != 0;
+  const V sin_abs = sel(odd, cr, sr), cos_abs = sel(odd, sr, cr);
+  const M sign_s = (q & 2) << 62, sign_c = ((q + 1) & 2) << 62;  // the sign bit where negated
+  s = (V)((M)sin_abs ^ sign_s);
+  c = (V)((M)cos_abs ^ sign_c);
+  const M big = mask(vabs(x) > 1e5);
+  if (any(big)) {
+    s = sel(big, by4([](__m256d a, __m256d) { return _ZGVdN4v_sin(a); }, x), s);
+    c = sel(big, by4([](__m256d a, __m256d) { return _ZGVdN4v_cos(a); }, x), c);
+  }
+}
+// ---- the reduced closed loop on lanes: (17), (33)-(39) and RoaModel's events
+
+constexpr int N = 4;       ///< state: eps1, eps2, delta_hat, phi_o
+constexpr int NE = 5;      ///< events: cos eps1, cos eps2, delta_hat, f, V_w - c*
+struct S {
+  V v[N];
+};
+struct G {
+  V v[NE];
+};
+
+[[gnu::always_inline]] inline V signal(const SignalSpec& s, V t) {
+  switch (s.kind) {
+    case 1: {
+      V sn, cs;
+      vsincos(s.omega * t + s.phase, sn, cs);
+      return s.value + s.amplitude * sn;
+    }
+    case 2: return sel(t < s.t_step, splat(s.value), splat(s.value + s.amplitude));
+    default: return splat(s.value);
+  }
+}
+
+/// Right-hand side at (t, x) (t already the left limit at a segment's end) and,
+/// if g is given, the events there: one sin and cos per angle for both.
+[[gnu::always_inline]] inline void eval(const Problem& p, V t, const S& x, S& dx, G* g) {
+  const V phid = signal(p.phi_dot, t), vo = signal(p.v_o, t);
+  const V vw = 0.5 * phid / x.v[2];  // (17), (32)
+  V c1, s1, c2, s2;
+  vsincos(x.v[0], s1, c1);
+  vsincos(x.v[1], s2, c2);
+  const V D = p.k_p1 * c1 * c1 + p.k_p2 * c2 * c2;
+  const V inv_D = 1.0 / D;
+  const V xi = (p.k_p1 * s1 * c1 + p.k_p2 * s2 * c2) * inv_D;  // (35)
+  const V base = (c2 - c1) * vo + (c2 + c1) * vw;
+  const V psi = p.psi_printed ? base + xi * (s1 - s2) * vo - xi * (s1 + s2) * vw
+                              : base + xi * ((s2 - s1) * vo + (s1 + s2) * vw) +
+                                    p.f_d * p.k_p1 * p.k_p2 * (c2 - c1) * (s1 * c2 - c1 * s2) * inv_D;  // (34)
+  const M on = p.adapt_enabled ? mask(t >= p.t_on) & mask(t < p.t_off) : M{};
+  dx.v[3] = p.delta * psi;  // (33)
+  const V e_hat = x.v[2] - p.delta;
+  const V w_free = phid - p.delta * psi;  // (18)
+  dx.v[0] = sel(on, e_hat * psi - p.k_eps1 * x.v[0], w_free);  // (39)
+  dx.v[1] = sel(on, e_hat * psi - p.k_eps2 * x.v[1], w_free);
+  dx.v[2] = sel(on, -p.k_delta * (x.v[0] + x.v[1]) * psi, V{});
+  if (!g) return;
+  g->v[0] = c1;
+  g->v[1] = c2;
+  g->v[2] = x.v[2];
+  const V f = ((s2 - s1) * vo + (s1 + s2) * vw - p.f_d * (p.k_p1 * c1 + p.k_p2 * c2)) * inv_D;  // (23)
+  g->v[3] = p.ideal_sensing ? splat(1.0) : sel(on, f, splat(1.0));
+  const V vw_l = 0.5 * (x.v[0] * x.v[0] + x.v[1] * x.v[1] + e_hat * e_hat / p.k_delta);  // V_w
+  g->v[4] = p.level > 0 ? sel(on, vw_l - p.level, splat(1.0)) : splat(1.0);
+}
+
+// ---- Dormand-Prince 5(4): tableau, error weights (b - b*), dense output
+
+constexpr double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;
+constexpr double a21 = 1.0 / 5;
+constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
+constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
+constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561, a54 = -212.0 / 729;
+constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
+                 a65 = -5103.0 / 18656;
+constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -2187.0 / 6784, b6 = 11.0 / 84;
+constexpr double e1 = 35.0 / 384 - 5179.0 / 57600, e3 = 500.0 / 1113 - 7571.0 / 16695,
+                 e4 = 125.0 / 192 - 393.0 / 640, e5 = -2187.0 / 6784 + 92097.0 / 339200,
+                 e6 = 11.0 / 84 - 187.0 / 2100, e7 = -1.0 / 40;
+
+/// Weights of the 4th-order continuous extension at theta in [0, 1]:
+/// x(t_old + theta h) = x_old + h sum_i w_i k_i (k_2 does not enter).
+template <class T>
+void dense_weights(T th, T w[7]) {
+  const T X1 = 5.0 * (2558722523.0 - 31403016.0 * th) / 11282082432.0;
+  const T X3 = 100.0 * (882725551.0 - 15701508.0 * th) / 32700410799.0;
+  const T X4 = 25.0 * (443332067.0 - 31403016.0 * th) / 1880347072.0;
+  const T X5 = 32805.0 * (23143187.0 - 3489224.0 * th) / 199316789632.0;
+  const T X6 = 55.0 * (29972135.0 - 7076736.0 * th) / 822651844.0;
+  const T X7 = 10.0 * (7414447.0 - 829305.0 * th) / 29380423.0;
+  const T tm1 = th - 1.0, th2 = th * th;
+  const T A = th2 * (3.0 - 2.0 * th), B = th2 * tm1, C = th2 * tm1 * tm1, D = th * tm1 * tm1;
+  w[0] = A * b1 - C * X1 + D;
+  w[1] = th * 0.0;
+  w[2] = A * b3 + C * X3;
+  w[3] = A * b4 - C * X4;
+  w[4] = A * b5 + C * X5;
+  w[5] = A * b6 - C * X6;
+  w[6] = B + C * X7;
+}
+
+// ---- lanes
+
+struct Lanes {
+  // the last accepted step [t_old, t_new] and its stages (dense output)
+  V t_old, t_new, dt, t_stop, t_left;
+  S x_old, x, dx_old, dx, k3, k4, k5, k6;
+  G g;  ///< events at (t_new, x)
+  // per-lane bookkeeping
+  long index[W];
+  bool active[W], need_start[W];
+  int seg[W];
+  long out_k[W];
+  bool final_emitted[W];
+  long steps[W], rhs_evals[W], failures[W];
+};
+
+/// g went from ga (nonzero) to gb across or onto its root (OdeintStepper::crosses).
+bool crosses(double ga, double gb) { return ga != 0 && (gb == 0 || __builtin_signbit(ga) != __builtin_signbit(gb)); }
+M crosses(V ga, V gb) { return mask(ga != 0) & (mask(gb == 0) | (((M)ga ^ (M)gb) < 0)); }
+
+class Runner {
+ public:
+  Runner(const Problem& p, const double* x0, long n, void* ctx, Observe obs, Done done)
+      : p_(p), x0_(x0), n_(n), ctx_(ctx), observe_(obs), done_(done) {
+    n_out_ = static_cast<long>(__builtin_floor(p.horizon / p.dt_out * (1 + 1e-12)));
+    final_at_start_ = n_out_ * p.dt_out >= p.horizon * (1 - 1e-12);
+  }
+
+  void run() {
+    for (int l = 0; l < W; ++l) {
+      park(l);
+      refill(l);
+    }
+    for (;;) {
+      for (;;) {  // start segments, then settle every lane whose step already covers its target
+        start_pending();
+        bool changed = false;
+        for (int l = 0; l < W; ++l)
+          if (L_.active[l]) changed = service(l) || changed;
+        if (!changed) break;
+      }
+      bool any_active = false;
+      for (int l = 0; l < W; ++l) any_active = any_active || L_.active[l];
+      if (!any_active) return;
+      step();
+    }
+  }
+
+ private:
+  // -- lane life cycle
+
+  /// An idle lane holds a harmless state so that its arithmetic stays finite and cheap.
+  void park(int l) {
+    L_.active[l] = false;
+    L_.need_start[l] = false;
+    L_.t_old[l] = L_.t_new[l] = 0;
+    L_.t_stop[l] = L_.t_left[l] = 1;
+    L_.dt[l] = 1e-3;
+    for (int i = 0; i < N; ++i) {
+      const double v = i == 2 ? p_.delta : 0.0;
+      L_.x.v[i][l] = L_.x_old.v[i][l] = v;
+      L_.dx.v[i][l] = L_.dx_old.v[i][l] = 0;
+      L_.k3.v[i][l] = L_.k4.v[i][l] = L_.k5.v[i][l] = L_.k6.v[i][l] = 0;
+    }
+    for (int i = 0; i < NE; ++i) L_.g.v[i][l] = 1;
+  }
+
+  /// Gives lane l the next start, as run() begins a run (integrate.hpp).
+  void refill(int l) {
+    while (next_ < n_) {
+      const long i = next_++;
+      const double* x0 = x0_ + 4 * i;
+      bool ok = true;
+      for (int k = 0; k < N; ++k) ok = ok && __builtin_isfinite(x0[k]);
+      if (!ok) {
+        Outcome o{};
+        o.end = End::initial_non_finite;
+        for (int k = 0; k < N; ++k) o.x_end[k] = x0[k];
+        done_(ctx_, i, o);
+        continue;
+      }
+      observe_(ctx_, i, 0.0, x0);
+      L_.index[l] = i;
+      L_.active[l] = true;
+      L_.seg[l] = 0;
+      L_.out_k[l] = 1;
+      L_.final_emitted[l] = final_at_start_;
+      L_.steps[l] = L_.rhs_evals[l] = L_.failures[l] = 0;
+      L_.dt[l] = 0;  // reset(): forget the previous run's step size
+      for (int k = 0; k < N; ++k) L_.x.v[k][l] = x0[k];
+      begin_segment(l, 0.0);
+      return;
+    }
+    park(l);
+  }
+
+  /// OdeintStepper::start for lane l at (t0, x); the evaluations are batched in start_pending().
+  void begin_segment(int l, double t0) {
+    const double t_stop = p_.stops[L_.seg[l]];
+    L_.t_stop[l] = t_stop;
+    L_.t_left[l] = __builtin_nextafter(t_stop, t0);
+    L_.t_old[l] = L_.t_new[l] = t0;
+    for (int k = 0; k < N; ++k) L_.x_old.v[k][l] = L_.x.v[k][l];
+    if (L_.dt[l] <= 0) L_.dt[l] = t_stop - t0 < 1e-4 ? t_stop - t0 : 1e-4;
+    if (t_stop - t0 < L_.dt[l]) L_.dt[l] = t_stop - t0;
+    L_.need_start[l] = true;
+  }
+
+  void start_pending() {
+    M m{};
+    for (int l = 0; l < W; ++l) m[l] = L_.need_start[l] ? -1 : 0;
+    if (!any(m)) return;
+    S dx;
+    G g;
+    eval(p_, vmin(L_.t_new, L_.t_left), L_.x, dx, &g);
+    for (int k = 0; k < N; ++k) {
+      L_.dx.v[k] = sel(m, dx.v[k], L_.dx.v[k]);
+      L_.dx_old.v[k] = sel(m, dx.v[k], L_.dx_old.v[k]);
+    }
+    for (int k = 0; k < NE; ++k) L_.g.v[k] = sel(m, g.v[k], L_.g.v[k]);
+    for (int l = 0; l < W; ++l)
+      if (L_.need_start[l]) {
+        L_.need_start[l] = false;
+        ++L_.rhs_evals[l];
+      }
+  }
+
+  double out_time(long k) const { return k <= n_out_ ? k * p_.dt_out : p_.horizon; }
+
+  /// run()'s output and segment logic for lane l while its last step covers the
+  /// current target. Returns true if the lane changed (a new segment or start).
+  bool service(int l) {
+    if (L_.need_start[l]) return false;
+    for (;;) {
+      const double T = p_.horizon, seg_end = p_.stops[L_.seg[l]];
+      const bool want_output = L_.out_k[l] <= n_out_ || !L_.final_emitted[l];
+      const double tk = want_output ? (out_time(L_.out_k[l]) < T ? out_time(L_.out_k[l]) : T) : T;
+      const double target = tk < seg_end ? tk : seg_end;
+      if (L_.t_new[l] < target) {
+        if (L_.steps[l] >= p_.max_steps) {
+          finish(l, End::step_limit, L_.t_new[l], nullptr);
+          return true;
+        }
+        return false;
+      }
+      double x[N];
+      interpolate(l, target, x);
+      if (want_output && target == tk) {
+        observe_(ctx_, L_.index[l], tk, x);
+        if (L_.out_k[l] > n_out_) L_.final_emitted[l] = true;
+        ++L_.out_k[l];
+      }
+      if (target < seg_end) continue;
+      if (L_.seg[l] + 1 == p_.n_stops) {
+        Outcome o = outcome(l, End::completed, target, x);
+        const long i = L_.index[l];
+        refill(l);
+        done_(ctx_, i, o);
+        return true;
+      }
+      ++L_.seg[l];
+      for (int k = 0; k < N; ++k) L_.x.v[k][l] = x[k];
+      begin_segment(l, target);
+      return true;
+    }
+  }
+
+  Outcome outcome(int l, End end, double t, const double* x) const {
+    Outcome o{};
+    o.end = end;
+    o.t_end = t;
+    for (int k = 0; k < N; ++k) o.x_end[k] = x ? x[k] : L_.x.v[k][l];
+    o.steps = L_.steps[l];
+    o.rhs_evals = L_.rhs_evals[l];
+    o.error_test_failures = L_.failures[l];
+    return o;
+  }
+
+  /// Lane l's run ends at (t, x) (x = nullptr: the last accepted state): observe, report, refill.
+  void finish(int l, End end, double t, const double* x, const bool* fired = nullptr, double dt = 0) {
+    Outcome o = outcome(l, end, t, x);
+    o.dt = dt;
+    if (fired)
+      for (int k = 0; k < NE; ++k) o.fired[k] = fired[k];
+    bool fin = true;
+    for (int k = 0; k < N; ++k) fin = fin && __builtin_isfinite(o.x_end[k]);
+    const long i = L_.index[l];
+    if (fin) observe_(ctx_, i, t, o.x_end);
+    refill(l);
+    done_(ctx_, i, o);
+  }
+
+  // -- one step on every lane
+
+  void stage(V t, const S& x0, V h, const S* k[], const double* a, int n, S& out, G* g = nullptr) {
+    S xs;
+    for (int i = 0; i < N; ++i) {
+      V acc = a[0] * k[0]->v[i];
+      for (int j = 1; j < n; ++j) acc += a[j] * k[j]->v[i];
+      xs.v[i] = x0.v[i] + h * acc;
+    }
+    if (g) stage_x_ = xs;
+    eval(p_, vmin(t, L_.t_left), xs, out, g);
+  }
+
+  void step() {
+    const V t = L_.t_new, room = L_.t_stop - t;
+    const M last = mask(L_.dt >= room);
+    const V h = sel(last, room, L_.dt);
+    const S& k1 = L_.dx;
+    S k2, k3, k4, k5, k6, k7;
+    G g7;
+    {
+      const S* k[] = {&k1};
+      const double a[] = {a21};
+      stage(t + c2 * h, L_.x, h, k, a, 1, k2);
+    }
+    {
+      const S* k[] = {&k1, &k2};
+      const double a[] = {a31, a32};
+      stage(t + c3 * h, L_.x, h, k, a, 2, k3);
+    }
+    {
+      const S* k[] = {&k1, &k2, &k3};
+      const double a[] = {a41, a42, a43};
+      stage(t + c4 * h, L_.x, h, k, a, 3, k4);
+    }
+    {
+      const S* k[] = {&k1, &k2, &k3, &k4};
+      const double a[] = {a51, a52, a53, a54};
+      stage(t + c5 * h, L_.x, h, k, a, 4, k5);
+    }
+    {
+      const S* k[] = {&k1, &k2, &k3, &k4, &k5};
+      const double a[] = {a61, a62, a63, a64, a65};
+      stage(t + h, L_.x, h, k, a, 5, k6);
+    }
+    {
+      const S* k[] = {&k1, &k2, &k3, &k4, &k5, &k6};
+      const double a[] = {b1, 0.0, b3, b4, b5, b6};
+      stage(t + h, L_.x, h, k, a, 6, k7, &g7);  // FSAL: k7 = f(t + h, x5), with the events there
+    }
+    const S& x5 = stage_x_;
+    V en{};
+    M fin = ~M{};
+    for (int i = 0; i < N; ++i) {
+      const V err = h * (e1 * k1.v[i] + e3 * k3.v[i] + e4 * k4.v[i] + e5 * k5.v[i] + e6 * k6.v[i] + e7 * k7.v[i]);
+      en = vmax(en, vabs(err) / (p_.atol + p_.rtol * vabs(L_.x.v[i])));
+      fin &= is_finite(x5.v[i]) & is_finite(k7.v[i]);
+    }
+    fin &= is_finite(en);
+    M act{};
+    for (int l = 0; l < W; ++l) act[l] = L_.active[l] ? -1 : 0;
+    const M acc = fin & mask(en <= 1.0) & act;
+    // step-size rule of OdeintStepper::step
+    const V grow = sel(en < 0.5, vmin(splat(5.0), 0.9 * vpow(vmax(en, splat(1e-10)), splat(-1.0 / 5))), splat(1.0));
+    const V shrink = sel(fin, h * vmax(splat(0.2), 0.9 / vsqrt(vsqrt(en))), 0.25 * h);
+    const V dt_next = sel(acc, vmax(L_.dt, h) * grow, shrink);
+    const G g0 = L_.g;
+    L_.t_old = sel(acc, t, L_.t_old);
+    L_.t_new = sel(acc, sel(last, L_.t_stop, t + h), L_.t_new);
+    for (int i = 0; i < N; ++i) {
+      L_.x_old.v[i] = sel(acc, L_.x.v[i], L_.x_old.v[i]);
+      L_.dx_old.v[i] = sel(acc, k1.v[i], L_.dx_old.v[i]);
+      L_.x.v[i] = sel(acc, x5.v[i], L_.x.v[i]);
+      L_.dx.v[i] = sel(acc, k7.v[i], L_.dx.v[i]);
+      L_.k3.v[i] = sel(acc, k3.v[i], L_.k3.v[i]);
+      L_.k4.v[i] = sel(acc, k4.v[i], L_.k4.v[i]);
+      L_.k5.v[i] = sel(acc, k5.v[i], L_.k5.v[i]);
+      L_.k6.v[i] = sel(acc, k6.v[i], L_.k6.v[i]);
+    }
+    for (int i = 0; i < NE; ++i) L_.g.v[i] = sel(acc, g7.v[i], L_.g.v[i]);
+    L_.dt = sel(act, dt_next, L_.dt);
+
+    // events at n_scan = 3 interior points of the accepted steps' interpolants,
+    // and which lanes see a sign change anywhere along their step
+    G gs[n_scan + 1];
+    const V span = L_.t_new - L_.t_old;
+    for (int k = 1; k <= n_scan; ++k) {
+      const V tb = L_.t_old + span * static_cast<double>(k) / static_cast<double>(n_scan + 1);
+      S xb, unused;
+      interpolate(tb, xb);
+      eval(p_, vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
+    }
+    gs[n_scan] = L_.g;
+    M crossed{};
+    for (int i = 0; i < NE; ++i) {
+      V ga = g0.v[i];
+      for (int k = 0; k <= n_scan; ++k) {
+        crossed |= crosses(ga, gs[k].v[i]);
+        ga = gs[k].v[i];
+      }
+    }
+
+    for (int l = 0; l < W; ++l) {
+      if (!L_.active[l]) continue;
+      L_.rhs_evals[l] += 6;
+      if (acc[l]) {
+        ++L_.steps[l];
+        if (crossed[l]) scan(l, g0, gs);
+        continue;
+      }
+      ++L_.failures[l];
+      const double tn = L_.t_new[l];
+      const double dt_min = 1e-14 * (__builtin_fabs(tn) > 1 ? __builtin_fabs(tn) : 1.0);
+      if (L_.dt[l] > dt_min) continue;
+      // underflow: the root of an event within the solver's time resolution?
+      bool fired[NE] = {};
+      double xt[N], xr[N];
+      const double reach = 100 * dt_min;
+      for (int i = 0; i < N; ++i) {
+        xt[i] = x5.v[i][l];
+        xr[i] = L_.x.v[i][l] + reach * L_.dx.v[i][l];
+      }
+      if (crossed_within(l, h[l], xt, fired) || crossed_within(l, reach, xr, fired)) {
+        finish(l, End::event_underflow, tn, nullptr, fired);
+      } else {
+        finish(l, fin[l] ? End::underflow : End::non_finite, tn, nullptr, nullptr, L_.dt[l]);
+      }
+    }
+  }
+
+  /// Sign changes of lane l's events over its accepted step, between the step's
+  /// start, the interior points and its end; the first interval with one holds
+  /// the event: locate, report, end the lane.
+  void scan(int l, const G& g0, const G* gs) {
+    double ta = L_.t_old[l];
+    const double span = L_.t_new[l] - L_.t_old[l];
+    double ga[NE], gb[NE];
+    for (int i = 0; i < NE; ++i) ga[i] = g0.v[i][l];
+    for (int k = 1; k <= n_scan + 1; ++k) {
+      const double tb = k == n_scan + 1 ? L_.t_new[l] : L_.t_old[l] + span * k / (n_scan + 1);
+      double t_root = __builtin_inf();
+      for (int i = 0; i < NE; ++i) {
+        gb[i] = gs[k - 1].v[i][l];
+        if (crosses(ga[i], gb[i])) {
+          const double r = locate(l, i, ta, tb, ga[i], gb[i]);
+          t_root = r < t_root ? r : t_root;
+        }
+      }
+      if (t_root < __builtin_inf()) {
+        double x[N], g[NE];
+        interpolate(l, t_root, x);
+        events1(l, t_root, x, g);
+        bool fired[NE];
+        for (int i = 0; i < NE; ++i) fired[i] = crosses(ga[i], g[i]) || (ga[i] != 0 && __builtin_fabs(g[i]) <= 1e-9);
+        finish(l, End::event, t_root, x, fired);
+        return;
+      }
+      ta = tb;
+      for (int i = 0; i < NE; ++i) ga[i] = gb[i];
+    }
+  }
+
+  /// Root of event i in (a, b] by the Illinois method on lane l's interpolant.
+  double locate(int l, int i, double a, double b, double ga, double gb) {
+    if (gb == 0) return b;
+    double x[N], g[NE];
+    int side = 0;
+    const double eps = 2.220446049250313e-16;
+    for (int it = 0; it < 100 && b - a > 4 * eps * (__builtin_fabs(b) > 1 ? __builtin_fabs(b) : 1.0); ++it) {
+      const double c = (a * gb - b * ga) / (gb - ga);
+      interpolate(l, c, x);
+      events1(l, c, x, g);
+      const double gc = g[i];
+      if (gc == 0) return c;
+      if (__builtin_signbit(gc) == __builtin_signbit(gb)) {
+        b = c;
+        gb = gc;
+        if (side == -1) ga *= 0.5;
+        side = -1;
+      } else {
+        a = c;
+        ga = gc;
+        if (side == +1) gb *= 0.5;
+        side = +1;
+      }
+    }
+    return b;
+  }
+
+  /// Does x_end at t_new + dt lie across an event's root from lane l's current point?
+  bool crossed_within(int l, double dt, const double* x_end, bool* fired) {
+    for (int i = 0; i < N; ++i)
+      if (!__builtin_isfinite(x_end[i])) return false;
+    double g[NE];
+    events1(l, L_.t_new[l] + dt, x_end, g);
+    bool hit = false;
+    for (int i = 0; i < NE; ++i) {
+      fired[i] = __builtin_isfinite(g[i]) && crosses(L_.g.v[i][l], g[i]);
+      hit = hit || fired[i];
+    }
+    return hit;
+  }
+
+  /// The events of one lane at (t, x), computed on the lanes' arithmetic (all lanes the same point).
+  void events1(int l, double t, const double* x, double* g) {
+    S xs, unused;
+    for (int i = 0; i < N; ++i) xs.v[i] = splat(x[i]);
+    G gv;
+    const double tc = L_.t_left[l] < t ? L_.t_left[l] : t;
+    eval(p_, splat(tc), xs, unused, &gv);
+    for (int i = 0; i < NE; ++i) g[i] = gv.v[i][0];
+  }
+
+  /// Lane l's dense output at t (OdeintStepper::interpolate).
+  void interpolate(int l, double t, double* x) const {
+    if (t >= L_.t_new[l]) {
+      for (int i = 0; i < N; ++i) x[i] = L_.x.v[i][l];
+      return;
+    }
+    if (t <= L_.t_old[l]) {
+      for (int i = 0; i < N; ++i) x[i] = L_.x_old.v[i][l];
+      return;
+    }
+    const double h = L_.t_new[l] - L_.t_old[l];
+    double w[7];
+    dense_weights((t - L_.t_old[l]) / h, w);
+    for (int i = 0; i < N; ++i)
+      x[i] = L_.x_old.v[i][l] + h * (w[0] * L_.dx_old.v[i][l] + w[2] * L_.k3.v[i][l] + w[3] * L_.k4.v[i][l] +
+                                     w[4] * L_.k5.v[i][l] + w[5] * L_.k6.v[i][l] + w[6] * L_.dx.v[i][l]);
+  }
+
+  /// All lanes' dense output at times t in their last steps (interior points).
+  void interpolate(V t, S& x) const {
+    const V h = L_.t_new - L_.t_old;
+    V w[7];
+    dense_weights(sel(h > 0, (t - L_.t_old) / h, V{}), w);
+    for (int i = 0; i < N; ++i)
+      x.v[i] = L_.x_old.v[i] + h * (w[0] * L_.dx_old.v[i] + w[2] * L_.k3.v[i] + w[3] * L_.k4.v[i] +
+                                    w[4] * L_.k5.v[i] + w[5] * L_.k6.v[i] + w[6] * L_.dx.v[i]);
+  }
+
+  static constexpr int n_scan = 3;
+  const Problem& p_;
+  const double* x0_;
+  long n_, next_ = 0;
+  void* ctx_;
+  Observe observe_;
+  Done done_;
+  long n_out_ = 0;
+  bool final_at_start_ = false;
+  Lanes L_{};
+  S stage_x_{};
+};
+
+}  // namespace
+
+void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done) {
+  Runner(p, x0, n, ctx, observe, done).run();
+}
+
+void sincos(const double* x, double* s, double* c, long n) {
+  for (long i = 0; i < n; i += W) {
+    V xv{}, sv, cv;
+    for (int l = 0; l < W && i + l < n; ++l) xv[l] = x[i + l];
+    vsincos(xv, sv, cv);
+    for (int l = 0; l < W && i + l < n; ++l) {
+      s[i + l] = sv[l];
+      c[i + l] = cv[l];
+    }
+  }
+}
+
+}  // namespace comanip::batch::COMANIP_LANE_NS
+
+#else
+
+namespace comanip::batch::COMANIP_LANE_NS {
+void integrate(const Problem&, const double*, long, void*, Observe, Done) {}
+void sincos(const double*, double*, double*, long) {}
+}  // namespace comanip::batch::COMANIP_LANE_NS
+
+#endif
