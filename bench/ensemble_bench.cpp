@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <fmt/format.h>
 #include <vector>
 #include <omp.h>
 
@@ -47,6 +48,29 @@ void rhs(benchmark::State& st) {
   }
 }
 BENCHMARK(rhs<ReducedModel>)->Name("rhs/reduced");
+
+// The lanes' right-hand side on 1024 points (batch::rhs; the gathering into
+// registers included): the per-lane cost of one evaluation, counter ns_per_point.
+void rhs_lanes(benchmark::State& st) {
+  const Config c = settings();
+  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+  if (!prob) return st.SkipWithError("no SIMD lanes on this CPU");
+  const long n = 1024;
+  std::vector<double> t(n), x, dx(4 * n);
+  for (long i = 0; i < n; ++i) {
+    t[static_cast<std::size_t>(i)] = 1e-3 * static_cast<double>(i);
+    x.insert(x.end(), {0.1 + 1e-4 * static_cast<double>(i), -0.05, 1 / 0.7, 0.0});
+  }
+  for (auto _ : st) {
+    batch::rhs(*prob, t.data(), x.data(), dx.data(), n);
+    benchmark::DoNotOptimize(dx.data());
+  }
+  st.SetLabel(batch::kernel_name(batch::Kernel::best));
+  st.counters["points"] = static_cast<double>(n);
+  st.counters["ns_per_point"] = benchmark::Counter(static_cast<double>(st.iterations() * n),
+                                                   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(rhs_lanes)->Name("rhs/lanes");
 BENCHMARK(rhs<FullModel>)->Name("rhs/full");
 BENCHMARK(rhs<CompliantModel>)->Name("rhs/compliant");
 
@@ -102,7 +126,9 @@ void trajectory_lanes(benchmark::State& st) {
     for (int k = 0; k < 4; ++k) gap = std::max(gap, std::abs(o.x_end[k] - r.x_end[k]));
   }
   if (gap > 1e-9) return st.SkipWithError("lanes and scalar odeint disagree");
+  st.SetLabel(batch::kernel_name(batch::Kernel::best));
   st.counters["batch"] = static_cast<double>(lanes_batch);
+  for (int k = 0; k < 4; ++k) st.counters[fmt::format("x_end_{}", k)] = out.o[0].x_end[k];
   st.counters["steps"] = static_cast<double>(out.o[0].steps);
   st.counters["rhs_evals"] = static_cast<double>(out.o[0].rhs_evals);
   st.counters["gap_to_odeint"] = gap;

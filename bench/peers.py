@@ -2,8 +2,9 @@
 """Peers of comanip's trajectory benchmark, measured in one run.
 
 The reduced closed loop (33)-(39) with the fig8 parameters (horizon 60 s) is
-integrated by comanip (CVODE Adams and odeint Dormand-Prince 5(4), timed by
-bench/ensemble_bench) and by SciPy: solve_ivp with RK45, DOP853 and LSODA, and
+integrated by comanip (CVODE Adams, odeint Dormand-Prince 5(4), and the same
+Dormand-Prince in SIMD lanes on a batch of 1024 copies of the start, time per
+trajectory = time per batch / 1024; all timed by bench/ensemble_bench) and by SciPy: solve_ivp with RK45, DOP853 and LSODA, and
 scipy.integrate.odeint (ODEPACK LSODA). Every integrator gets the same
 equations, initial state, rtol and atol = rtol / 100.
 
@@ -139,13 +140,19 @@ def bench_results(path):
 
 
 def bench_times(results):
-    """comanip's seconds per trajectory by backend and rtol."""
+    """comanip's seconds per trajectory by backend and rtol (lanes: per batch / batch size)."""
     times = {}
-    for name, (cpu, _, _) in results.items():
+    for name, (cpu, _, rec) in results.items():
         if name.startswith("trajectory/"):
             head, _, arg = name.rpartition("/rtol_exp:")
-            times[(head.split("/")[1], 10.0 ** -int(arg))] = cpu
+            times[(head.split("/")[1], 10.0 ** -int(arg))] = cpu / rec.get("batch", 1)
     return times
+
+
+def lanes_final(results, rtol):
+    """The lanes' final state at rtol (ensemble_bench counters x_end_0..3)."""
+    rec = results[f"trajectory/lanes/rtol_exp:{round(-math.log10(rtol))}"][2]
+    return np.array([rec[f"x_end_{k}"] for k in range(4)])
 
 
 def write_csv(path, header, rows):
@@ -179,7 +186,8 @@ def main():
     wp = []
     for rtol in RTOLS:
         finals = {f"comanip {b}": comanip_run(comanip, b, rtol)[1] for b in ("cvode", "odeint")}
-        row_times = {f"comanip {b}": times[(b, rtol)] for b in ("cvode", "odeint")}
+        finals["comanip lanes"] = lanes_final(results, rtol)
+        row_times = {f"comanip {b}": times[(b, rtol)] for b in ("cvode", "odeint", "lanes")}
         for name, fn in peer_runs(model, rtol).items():
             print(f"peers: {name} at rtol {rtol:g}", file=sys.stderr)
             row_times[name], finals[name] = timed(fn, 0.5 if rtol < 1e-8 else 1.0)
@@ -191,7 +199,7 @@ def main():
 
     finals, t8 = at8
     rows, bad = [], []
-    fastest = min(t8["comanip cvode"], t8["comanip odeint"])
+    fastest = min(t8["comanip cvode"], t8["comanip odeint"], t8["comanip lanes"])
     for name in finals:
         gap = np.max(np.abs(finals[name] - finals["comanip cvode"]))
         if gap > AGREE:
@@ -213,19 +221,37 @@ def main():
 
     # comanip's own figures (seconds per trajectory).
     per = lambda name, real=False: results[name][1 if real else 0] / 1024
+    ens = lambda threads, path: f"ensemble/threads:{threads}/path:{path}/real_time"
+    kernel = results["trajectory/lanes/rtol_exp:8"][2].get("label", "?")
     speed = [
-        ["sweep engine / bare trajectory (odeint, 1 thread)", f"{per('ensemble/threads:1/odeint:1/real_time') / per('bare/odeint/real_time'):.2f}"],
-        ["sweep engine / bare trajectory (cvode, 1 thread)", f"{per('ensemble/threads:1/odeint:0/real_time') / per('bare/cvode/real_time'):.2f}"],
-        ["sweep trajectories/s, odeint, 1 thread", f"{1 / per('ensemble/threads:1/odeint:1/real_time', True):.0f}"],
-        ["sweep trajectories/s, odeint, 2 threads", f"{1 / per('ensemble/threads:2/odeint:1/real_time', True):.0f}"],
-        ["sweep trajectories/s, cvode, 1 thread", f"{1 / per('ensemble/threads:1/odeint:0/real_time', True):.0f}"],
+        ["sweep engine / bare trajectory (cvode, 1 thread)", f"{per(ens(1, 0)) / per('bare/cvode/real_time'):.2f}"],
+        ["sweep engine / bare trajectory (odeint, 1 thread)", f"{per(ens(1, 1)) / per('bare/odeint/real_time'):.2f}"],
+        ["sweep engine / bare trajectory (lanes, 1 thread)", f"{per(ens(1, 2)) / per('bare/lanes/real_time'):.2f}"],
+        ["sweep engine (lanes) / bare trajectory (odeint, the fastest single trajectory)",
+         f"{per(ens(1, 2)) / per('bare/odeint/real_time'):.2f}"],
+        ["sweep trajectories/s, cvode, 1 thread", f"{1 / per(ens(1, 0), True):.0f}"],
+        ["sweep trajectories/s, odeint, 1 thread", f"{1 / per(ens(1, 1), True):.0f}"],
+        ["sweep trajectories/s, odeint, 2 threads", f"{1 / per(ens(2, 1), True):.0f}"],
+        [f"sweep trajectories/s, lanes ({kernel}), 1 thread", f"{1 / per(ens(1, 2), True):.0f}"],
+        [f"sweep trajectories/s, lanes ({kernel}), 2 threads", f"{1 / per(ens(2, 2), True):.0f}"],
     ]
     rhs = results["rhs/reduced"][0]
-    for b in ("cvode", "odeint"):
+    rhs_lane = results["rhs/lanes"][0] / results["rhs/lanes"][2]["points"]
+    for b, r in (("cvode", rhs), ("odeint", rhs), ("lanes", rhs_lane)):
         cpu, _, rec = results[f"trajectory/{b}/rtol_exp:8"]
-        limit = rec["rhs_evals"] * rhs
-        speed.append([f"{b} trajectory at rtol 1e-8 / its rhs evaluations alone ({rec['rhs_evals']:.0f} x {rhs * 1e9:.1f} ns)",
+        cpu /= rec.get("batch", 1)
+        limit = rec["rhs_evals"] * r
+        speed.append([f"{b} trajectory at rtol 1e-8 / its rhs evaluations alone ({rec['rhs_evals']:.0f} x {r * 1e9:.2f} ns)",
                       f"{cpu / limit:.2f}"])
+    # the lanes' arithmetic limit with the event scan: 3 interior event evaluations per step, each ~ one rhs
+    rec = results["trajectory/lanes/rtol_exp:8"][2]
+    with_scan = (rec["rhs_evals"] + 3 * rec["steps"]) * rhs_lane
+    speed.append(["lanes: (rhs + 3 scan points per step) x rhs/lanes, us", f"{with_scan * 1e6:.1f}"])
+    speed.append(["lanes trajectory / that limit", f"{times[('lanes', 1e-8)] / with_scan:.2f}"])
+    speed.append(["SciPy RK45 / comanip lanes", f"{t8['scipy RK45'] / t8['comanip lanes']:.0f}"])
+    speed.append(["SciPy LSODA / comanip lanes", f"{t8['scipy LSODA'] / t8['comanip lanes']:.0f}"])
+    speed.append(["scipy odeint (LSODA) / comanip lanes", f"{t8['scipy odeint'] / t8['comanip lanes']:.0f}"])
+    speed.append(["RK45 at the lanes' rhs-only limit (max ratio with 1255 rhs)", f"{t8['scipy RK45'] / (rec['rhs_evals'] * rhs_lane):.0f}"])
     write_csv(os.path.join(out_dir, "speed.csv"), ["figure", "value"], speed)
     print()
     print("| comanip | value |")

@@ -57,6 +57,40 @@ TEST(LaneTrig, SinCosAgreeWithLibm) {
   }
 }
 
+// The lanes' right-hand side is (33)-(39) as ReducedModel::rhs computes it, for
+// both (34) variants, with the adaptive law on and off (t_off), and a step in v_o^d.
+TEST(Lanes, RightHandSideIsTheReducedModel) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  Config c = scenario("fig8");
+  c.params.motion.v_o = Signal::step(3.0, 0.0, 0.05);
+  c.params.adapt.t_off = 5.0;
+  for (auto variant : {Variants::Psi::derived, Variants::Psi::printed}) {
+    c.params.variants.psi = variant;
+    const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+    ASSERT_TRUE(prob);
+    const ReducedModel m(c.params);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> e(-1.5, 1.5), dh(0.3, 5.0), tt(0.0, 10.0);
+    const long n = 1001;  // not a multiple of the lanes
+    std::vector<double> t, x, dx(4 * n);
+    for (long i = 0; i < n; ++i) {
+      t.push_back(tt(rng));
+      x.insert(x.end(), {e(rng), e(rng), dh(rng), e(rng)});
+    }
+    for (batch::Kernel k : kernels()) {
+      batch::rhs(*prob, t.data(), x.data(), dx.data(), n, k);
+      for (long i = 0; i < n; ++i) {
+        const ReducedModel::State xs(x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]);
+        ReducedModel::State ref;
+        m.rhs(t[i], xs, ref);
+        for (int j = 0; j < 4; ++j)
+          EXPECT_NEAR(dx[4 * i + j], ref[j], 1e-13 * std::max(1.0, std::abs(ref[j])))
+              << batch::kernel_name(k) << " point " << i << " component " << j;
+      }
+    }
+  }
+}
+
 struct Runs {
   std::vector<batch::Outcome> out;
   std::vector<long> observed;

@@ -46,6 +46,11 @@ void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe ob
   else avx2::integrate(p, x0, n, ctx, observe, done);
 }
 
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k) {
+  if (runnable(k) == Kernel::avx512) avx512::rhs(p, t, x, dx, n);
+  else avx2::rhs(p, t, x, dx, n);
+}
+
 void sincos(const double* x, double* s, double* c, long n, Kernel k) {
   if (runnable(k) == Kernel::avx512) avx512::sincos(x, s, c, n);
   else avx2::sincos(x, s, c, n);

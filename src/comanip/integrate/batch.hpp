@@ -85,13 +85,19 @@ void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe ob
 /// Kernel k's sin and cos of x[0..n) (for their test).
 void sincos(const double* x, double* s, double* c, long n, Kernel k = Kernel::best);
 
+/// Kernel k's right-hand side at n points (t[i], x[4 i .. 4 i + 3]) into dx[4 i ..]
+/// (for its test and bench/ensemble_bench's arithmetic limit).
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k = Kernel::best);
+
 namespace avx2 {
 void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 }  // namespace avx2
 namespace avx512 {
 void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 }  // namespace avx512
 
 }  // namespace comanip::batch

@@ -669,6 +669,22 @@ void sincos(const double* x, double* s, double* c, long n) {
   }
 }
 
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n) {
+  for (long i = 0; i < n; i += W) {
+    const int m = n - i < W ? static_cast<int>(n - i) : W;
+    V tv{};
+    S xv{}, dv;
+    for (int l = 0; l < m; ++l) {
+      tv[l] = t[i + l];
+      for (int k = 0; k < N; ++k) xv.v[k][l] = x[4 * (i + l) + k];
+    }
+    for (int l = m; l < W; ++l) xv.v[2][l] = 1;  // a harmless point in unused lanes
+    eval(p, tv, xv, dv, nullptr);
+    for (int l = 0; l < m; ++l)
+      for (int k = 0; k < N; ++k) dx[4 * (i + l) + k] = dv.v[k][l];
+  }
+}
+
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #else
@@ -676,6 +692,7 @@ void sincos(const double* x, double* s, double* c, long n) {
 namespace comanip::batch::COMANIP_LANE_NS {
 void integrate(const Problem&, const double*, long, void*, Observe, Done) {}
 void sincos(const double*, double*, double*, long) {}
+void rhs(const Problem&, const double*, const double*, double*, long) {}
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #endif
