@@ -312,6 +312,29 @@ TEST(Classifier, FastPathFindsAGrazingZeroForce) {
   EXPECT_NE(row.reason.find("force_zero"), std::string::npos) << row.reason;
 }
 
+// The same graze through the lanes (a one-point sweep): their event scan is the
+// scalar backend's, so they find it too.
+TEST(Sweep, LanesFindTheGrazingZeroForce) {
+  Config c = scenario("fig8");
+  c.params.adapt.k_delta = 1;
+  c.integrator.horizon = 200;
+  const double r = std::numbers::pi / 180;
+  RoaSpec spec;
+  spec.backend = Backend::odeint;
+  spec.sampler = Sampler::grid;
+  spec.grid = {1, 1, 1};
+  spec.eps1 = {-40.292299306 * r, -40.292299306 * r};
+  spec.eps2 = {-79.158614534 * r, -79.158614534 * r};
+  spec.d_hat = {0.681104018517, 0.681104018517};
+  RoaSweep sweep(c.params, c.integrator, spec);
+  if (!sweep.lanes()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  const auto rows = sweep.run_chunk(0, 1);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].fate, Fate::singular) << rows[0].reason;
+  EXPECT_NEAR(rows[0].t_end, 1.59413, 1e-4);
+  EXPECT_NE(rows[0].reason.find("force_zero"), std::string::npos) << rows[0].reason;
+}
+
 TEST(Condition43, IsTheBallOfRadiusPiOverTwo) {
   EXPECT_TRUE(condition_43(0, 0, 2.0, 2.0));
   EXPECT_TRUE(condition_43(1.5, 0, 2.0, 2.0));
