@@ -101,15 +101,21 @@ class Reduced:
         return [a - self.ke1 * e1, a - self.ke2 * e2, -self.kd * (e1 + e2) * psi, self.delta * psi]
 
 
-def timed(fn, min_time=1.0):
-    """Seconds per call of fn, and its last result, repeating for min_time."""
-    n, t0 = 0, time.perf_counter()
-    while True:
-        r = fn()
-        n += 1
-        dt = time.perf_counter() - t0
-        if dt >= min_time:
-            return dt / n, r
+def timed(fn, min_time=1.0, blocks=3):
+    """Seconds per call of fn, and its last result: the fastest of `blocks` blocks
+    of repeated calls, each at least min_time / blocks long (the machine is shared:
+    the minimum is the figure least disturbed by others, as for ensemble_bench)."""
+    best, r = math.inf, None
+    for _ in range(blocks):
+        n, t0 = 0, time.perf_counter()
+        while True:
+            r = fn()
+            n += 1
+            dt = time.perf_counter() - t0
+            if dt >= min_time / blocks:
+                break
+        best = min(best, dt / n)
+    return best, r
 
 
 def peer_runs(model, rtol):
@@ -129,13 +135,18 @@ def peer_runs(model, rtol):
 
 
 def bench_results(path):
-    """ensemble_bench's JSON: {name: (cpu seconds per iteration, real seconds, counters)}."""
+    """ensemble_bench's JSON: {name: (cpu seconds per iteration, real seconds, counters)},
+    the fastest of the repetitions (--benchmark_repetitions) of each benchmark."""
     with open(path) as f:
         data = json.load(f)
     out = {}
     for b in data["benchmarks"]:
+        if b.get("run_type", "iteration") != "iteration":
+            continue
         scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[b["time_unit"]]
-        out[b["name"]] = (b["cpu_time"] * scale, b["real_time"] * scale, b)
+        name = b.get("run_name", b["name"])
+        if name not in out or b["real_time"] * scale < out[name][1]:
+            out[name] = (b["cpu_time"] * scale, b["real_time"] * scale, b)
     return out
 
 
