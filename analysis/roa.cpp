@@ -227,7 +227,7 @@ int run_roa_cmd(const RoaOptions& o) {
   const CertifiedSet& cert = sweep.certified();
   const std::string head = header(c, spec, cert, sweep.lanes() ? batch::kernel_name(batch::Kernel::best) : "off");
   const std::string partial = o.out + ".partial";
-  const long chunk = 1024;
+  const long chunk = sweep.lanes() ? 4096 : 1024;  // the lanes drain at a chunk's end: fewer, longer chunks
   const long total = sweep.size();
   if (ranks.rank != 0) {  // compute this rank's chunks and hand them to rank 0
     const long first = ranks.broadcast(0);

@@ -165,9 +165,12 @@ TEST(Lanes, BadStartsAndStepLimitsEndOnlyTheirLane) {
   }
 }
 
-// The two kernels run the same arithmetic on different register widths: on
-// 512 starts over the region-of-attraction box every end is the same and the
-// end times agree to rounding.
+// The two kernels run the same arithmetic on different register widths (the
+// compiler contracts it to FMAs differently): on 512 starts over the
+// region-of-attraction box every run ends the same way, at the same events, at
+// end times that agree to rounding. At a square-root approach to delta_hat = 0
+// one kernel may see the root by the underflow test and the other by the scan,
+// 1e-13 s apart (start 502): both are that event.
 TEST(Lanes, KernelsAgree) {
   if (batch::best_kernel() != batch::Kernel::avx512) GTEST_SKIP() << "needs AVX-512 to compare with AVX2";
   Config c = scenario("fig8");
@@ -179,7 +182,8 @@ TEST(Lanes, KernelsAgree) {
   for (int i = 0; i < 512; ++i) x0.insert(x0.end(), {e(rng), e(rng), 1 / d(rng), 0.0});
   const Runs a = run_lanes(*prob, x0, batch::Kernel::avx2), b = run_lanes(*prob, x0, batch::Kernel::avx512);
   for (std::size_t i = 0; i < a.out.size(); ++i) {
-    EXPECT_EQ(a.out[i].end, b.out[i].end) << i;
+    auto kind = [](batch::End e) { return e == batch::End::event_underflow ? batch::End::event : e; };
+    EXPECT_EQ(kind(a.out[i].end), kind(b.out[i].end)) << i;
     EXPECT_NEAR(a.out[i].t_end, b.out[i].t_end, 1e-9 * std::max(1.0, a.out[i].t_end)) << i;
     for (int j = 0; j < 5; ++j) EXPECT_EQ(a.out[i].fired[j], b.out[i].fired[j]) << i;
   }

@@ -1,6 +1,7 @@
 #include "comanip/analysis/roa.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <fmt/format.h>
@@ -226,6 +227,11 @@ namespace {
 /// One row along its trajectory: the start's sets, the peaks and the last time
 /// outside the tolerances at the output samples, then the fate from how the
 /// run ended. Shared by the scalar backends and the lanes.
+/// sqrt(a^2 + b^2); hypot (5x the cost, a sixth of a default sweep's time) only where a^2 could overflow.
+double norm(double a, double b) {
+  return std::max(std::abs(a), std::abs(b)) < 1e150 ? std::sqrt(a * a + b * b) : std::hypot(a, b);
+}
+
 struct RowRecorder {
   const ModelParams* p;
   const RoaSpec* spec;
@@ -259,8 +265,8 @@ struct RowRecorder {
     const auto e = model->errors(t, x);
     const auto ft = force_terms(e, p->force);
     row.peak_df = std::max({row.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
-    const double s1 = std::hypot(e.v_o - e.v_omega_hat, p->force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
-    const double s2 = std::hypot(e.v_o + e.v_omega_hat, p->force.k_p2 * ft.df2);
+    const double s1 = norm(e.v_o - e.v_omega_hat, p->force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
+    const double s2 = norm(e.v_o + e.v_omega_hat, p->force.k_p2 * ft.df2);
     row.peak_speed = std::max({row.peak_speed, s1, s2});
     inside = std::abs(x[0]) <= spec->tol_eps && std::abs(x[1]) <= spec->tol_eps &&
              std::abs(1.0 / x[2] - p->plant.d) <= spec->tol_d * p->plant.d;
@@ -364,40 +370,38 @@ RoaSweep::RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const Roa
 }
 
 void RoaSweep::run_lanes(long start, long n, std::vector<RoaRow>& rows) const {
-  const long block = 128;
-  const long n_blocks = (n + block - 1) / block;
-  const int threads = static_cast<int>(workers_.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-  for (long b = 0; b < n_blocks; ++b) {
-    const RoaModel model(p_, spec_.stop_certified ? cert_.level : -1.0, spec_.ideal_sensing);
-    struct Block {
-      std::vector<RowRecorder> recs;
-      std::vector<long> slot;
-      long max_steps;
-    } blk{{}, {}, opt_.max_steps};
-    std::vector<double> x0;
-    for (long k = b * block; k < std::min(n, (b + 1) * block); ++k) {
-      const auto x = roa_point(spec_, points_, start + k);
-      RowRecorder rec(p_, spec_, model);
-      if (rec.begin(start + k, x[0], x[1], x[2], cert_)) {
-        rows[static_cast<std::size_t>(k)] = rec.row;
-        continue;
-      }
+  // Every thread runs the lanes on one shared queue of the chunk's samples (no
+  // blocks, so no thread waits for another's slow block); a sample's row depends
+  // on its start only, whichever thread and lane run it.
+  const RoaModel model(p_, spec_.stop_certified ? cert_.level : -1.0, spec_.ideal_sensing);
+  struct Queue {
+    const RoaSweep* sweep;
+    long start, n;
+    std::vector<RowRecorder> recs;
+    std::atomic<long> next{0};
+  } q{this, start, n, std::vector<RowRecorder>(static_cast<std::size_t>(n), RowRecorder(p_, spec_, model)), {}};
+  auto next = [](void* ctx, double* x0) -> long {
+    auto* q = static_cast<Queue*>(ctx);
+    for (long k; (k = q->next.fetch_add(1)) < q->n;) {
+      const auto x = roa_point(q->sweep->spec_, q->sweep->points_, q->start + k);
+      if (q->recs[static_cast<std::size_t>(k)].begin(q->start + k, x[0], x[1], x[2], q->sweep->cert_)) continue;
       const auto s = ReducedModel::initial_state({x[0], x[1], x[2], 0.0});
-      x0.insert(x0.end(), s.data(), s.data() + s.size());
-      blk.recs.push_back(rec);
-      blk.slot.push_back(k);
+      std::copy(s.data(), s.data() + 4, x0);
+      return k;
     }
-    auto observe = [](void* ctx, long i, double t, const double* x) {
-      static_cast<Block*>(ctx)->recs[static_cast<std::size_t>(i)].observe(t, ReducedModel::State(x[0], x[1], x[2], x[3]));
-    };
-    auto done = [](void* ctx, long i, const batch::Outcome& o) {
-      auto* bk = static_cast<Block*>(ctx);
-      bk->recs[static_cast<std::size_t>(i)].finish(o, bk->max_steps);
-    };
-    batch::integrate(*lanes_, x0.data(), static_cast<long>(blk.recs.size()), &blk, observe, done);
-    for (std::size_t j = 0; j < blk.recs.size(); ++j) rows[static_cast<std::size_t>(blk.slot[j])] = blk.recs[j].row;
-  }
+    return -1;
+  };
+  auto observe = [](void* ctx, long k, double t, const double* x) {
+    static_cast<Queue*>(ctx)->recs[static_cast<std::size_t>(k)].observe(t, ReducedModel::State(x[0], x[1], x[2], x[3]));
+  };
+  auto done = [](void* ctx, long k, const batch::Outcome& o) {
+    auto* q = static_cast<Queue*>(ctx);
+    q->recs[static_cast<std::size_t>(k)].finish(o, q->sweep->opt_.max_steps);
+  };
+  const int threads = static_cast<int>(std::min<long>(static_cast<long>(workers_.size()), std::max(1L, n / 64)));
+#pragma omp parallel num_threads(threads)
+  batch::integrate(*lanes_, &q, next, observe, done);
+  for (long k = 0; k < n; ++k) rows[static_cast<std::size_t>(k)] = q.recs[static_cast<std::size_t>(k)].row;
 }
 
 std::vector<RoaRow> RoaSweep::run_chunk(long start, long n) {

@@ -41,9 +41,34 @@ Kernel runnable(Kernel k) {
 }
 }  // namespace
 
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done, Kernel k) {
+  if (runnable(k) == Kernel::avx512) avx512::integrate(p, ctx, next, observe, done);
+  else avx2::integrate(p, ctx, next, observe, done);
+}
+
 void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done, Kernel k) {
-  if (runnable(k) == Kernel::avx512) avx512::integrate(p, x0, n, ctx, observe, done);
-  else avx2::integrate(p, x0, n, ctx, observe, done);
+  struct Array {
+    const double* x0;
+    long n, next;
+    void* ctx;
+    Observe observe;
+    Done done;
+  } a{x0, n, 0, ctx, observe, done};
+  auto next = [](void* c, double* x) -> long {
+    auto* a = static_cast<Array*>(c);
+    if (a->next >= a->n) return -1;
+    std::copy(a->x0 + 4 * a->next, a->x0 + 4 * a->next + 4, x);
+    return a->next++;
+  };
+  auto obs = [](void* c, long i, double t, const double* x) {
+    auto* a = static_cast<Array*>(c);
+    a->observe(a->ctx, i, t, x);
+  };
+  auto fin = [](void* c, long i, const Outcome& o) {
+    auto* a = static_cast<Array*>(c);
+    a->done(a->ctx, i, o);
+  };
+  integrate(p, &a, next, obs, fin, k);
 }
 
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k) {

@@ -61,6 +61,9 @@ struct Outcome {
   long steps, rhs_evals, error_test_failures;
 };
 
+/// Gives the next start: writes (eps1, eps2, delta_hat, phi_o) to x0 and returns
+/// its id (>= 0, passed to Observe and Done), or -1 when there are no more.
+using Next = long (*)(void* ctx, double* x0);
 /// Called at every output time (as run()'s observer) and at an event or failure.
 using Observe = void (*)(void* ctx, long i, double t, const double* x);
 /// Called once per start when its run ends.
@@ -76,9 +79,13 @@ const char* kernel_name(Kernel k);
 /// True when best_kernel() is not Kernel::none.
 bool available();
 
-/// Integrates the starts x0[4 i .. 4 i + 3] (eps1, eps2, delta_hat, phi_o), i in [0, n),
-/// on kernel k (best: best_kernel()). Callbacks for one start come in time order;
-/// starts may interleave. Throws std::invalid_argument if this CPU cannot run k.
+/// Integrates every start that next() gives, on kernel k (best: best_kernel()),
+/// until next() returns -1 and every lane has ended. Callbacks for one start come
+/// in time order; starts interleave. Several threads may each run integrate() on
+/// one shared, thread-safe next(). Throws std::invalid_argument if this CPU cannot run k.
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done, Kernel k = Kernel::best);
+
+/// The same for the starts x0[4 i .. 4 i + 3], i in [0, n) (ids i).
 void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done,
                Kernel k = Kernel::best);
 
@@ -90,12 +97,12 @@ void sincos(const double* x, double* s, double* c, long n, Kernel k = Kernel::be
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k = Kernel::best);
 
 namespace avx2 {
-void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 }  // namespace avx2
 namespace avx512 {
-void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 }  // namespace avx512

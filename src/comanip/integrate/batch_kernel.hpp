@@ -227,8 +227,8 @@ M crosses(V ga, V gb) { return mask(ga != 0) & (mask(gb == 0) | (((M)ga ^ (M)gb)
 
 class Runner {
  public:
-  Runner(const Problem& p, const double* x0, long n, void* ctx, Observe obs, Done done)
-      : p_(p), x0_(x0), n_(n), ctx_(ctx), observe_(obs), done_(done) {
+  Runner(const Problem& p, void* ctx, Next next, Observe obs, Done done)
+      : p_(p), ctx_(ctx), next_(next), observe_(obs), done_(done) {
     n_out_ = static_cast<long>(__builtin_floor(p.horizon / p.dt_out * (1 + 1e-12)));
     final_at_start_ = n_out_ * p.dt_out >= p.horizon * (1 - 1e-12);
   }
@@ -274,9 +274,8 @@ class Runner {
 
   /// Gives lane l the next start, as run() begins a run (integrate.hpp).
   void refill(int l) {
-    while (next_ < n_) {
-      const long i = next_++;
-      const double* x0 = x0_ + 4 * i;
+    double x0[N];
+    for (long i; (i = next_(ctx_, x0)) >= 0;) {
       bool ok = true;
       for (int k = 0; k < N; ++k) ok = ok && __builtin_isfinite(x0[k]);
       if (!ok) {
@@ -640,9 +639,8 @@ class Runner {
 
   static constexpr int n_scan = 3;
   const Problem& p_;
-  const double* x0_;
-  long n_, next_ = 0;
   void* ctx_;
+  Next next_;
   Observe observe_;
   Done done_;
   long n_out_ = 0;
@@ -653,8 +651,8 @@ class Runner {
 
 }  // namespace
 
-void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done) {
-  Runner(p, x0, n, ctx, observe, done).run();
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done) {
+  Runner(p, ctx, next, observe, done).run();
 }
 
 void sincos(const double* x, double* s, double* c, long n) {
@@ -690,7 +688,7 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n)
 #else
 
 namespace comanip::batch::COMANIP_LANE_NS {
-void integrate(const Problem&, const double*, long, void*, Observe, Done) {}
+void integrate(const Problem&, void*, Next, Observe, Done) {}
 void sincos(const double*, double*, double*, long) {}
 void rhs(const Problem&, const double*, const double*, double*, long) {}
 }  // namespace comanip::batch::COMANIP_LANE_NS
