@@ -31,6 +31,27 @@ TEST_F(Cli, RoaIsIdenticalForOneAndTwoThreads) {
   EXPECT_NE(slurp(dir / "A.csv").find("\n# certified.refine: nlopt "), std::string::npos);  // BOBYQA's result
 }
 
+// The SIMD lanes (odeint): 9000 samples = three 4096-sample chunks, the threads
+// sharing each chunk's queue; the bytes do not depend on the thread count, and
+// the metadata names the kernel.
+const std::string lanes_sweep = "roa --samples 9000 --set integrator.horizon=60 --set run.integrator=odeint";
+
+TEST_F(Cli, RoaLanesAreIdenticalForOneAndTwoThreads) {
+  const Outcome a = shell("OMP_NUM_THREADS=1 '" COMANIP_BINARY "' " + lanes_sweep + " --out A.csv");
+  const Outcome b = run(lanes_sweep + " --out B.csv");
+  ASSERT_EQ(a.status, 0) << a.err;
+  ASSERT_EQ(b.status, 0) << b.err;
+  EXPECT_EQ(slurp(dir / "A.csv"), slurp(dir / "B.csv"));
+  EXPECT_EQ(slurp(dir / "A.csv.summary.md"), slurp(dir / "B.csv.summary.md"));
+  const std::string csv = slurp(dir / "A.csv");
+  const bool named = csv.find("\n# roa.lanes: avx512 x8\n") != std::string::npos ||
+                     csv.find("\n# roa.lanes: avx2 x4\n") != std::string::npos ||
+                     csv.find("\n# roa.lanes: off\n") != std::string::npos;
+  EXPECT_TRUE(named) << csv.substr(0, 2000);
+  ASSERT_EQ(run(lanes_sweep + " --no-lanes --out S.csv").status, 0);
+  EXPECT_NE(slurp(dir / "S.csv").find("\n# roa.lanes: off\n"), std::string::npos);
+}
+
 TEST_F(Cli, RoaKilledMidwayResumesToTheSameBytes) {
   const std::string big = "roa --samples 12000 --set integrator.horizon=60";
   ASSERT_EQ(run(big + " --out REF.csv").status, 0);
@@ -64,6 +85,16 @@ TEST_F(Cli, RoaOverTwoMpiRanksEqualsTheThreadedRun) {
   EXPECT_NE(m.err.find("on 2 process(es)"), std::string::npos) << m.err;
   EXPECT_EQ(slurp(dir / "M.csv"), slurp(dir / "T.csv"));
   EXPECT_EQ(slurp(dir / "M.csv.summary.md"), slurp(dir / "T.csv.summary.md"));
+}
+
+TEST_F(Cli, RoaLanesOverTwoMpiRanksEqualTheThreadedRun) {
+  const Outcome t = run(lanes_sweep + " --out T.csv");
+  ASSERT_EQ(t.status, 0) << t.err;
+  const std::string mpi = "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 '" COMANIP_MPIEXEC
+                          "' -np 2 --oversubscribe '" COMANIP_BINARY "' " + lanes_sweep + " --out M.csv";
+  const Outcome m = shell(mpi);
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_EQ(slurp(dir / "M.csv"), slurp(dir / "T.csv"));
 }
 #endif
 
