@@ -110,36 +110,56 @@ Runs run_lanes(const batch::Problem& p, const std::vector<double>& x0, batch::Ke
 // One start per lane and more starts than lanes, from the fig8 start with
 // perturbations: every lane ends as the scalar odeint backend's run() on the
 // reduced model (no certified-set event) does, with the same number of steps,
-// right-hand sides and output samples, and final states within 1e-10 (the two
-// differ by libm's and the lanes' sin/cos rounding, amplified over 60 s).
-TEST(Lanes, EveryLaneIsTheScalarOdeintRun) {
-  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
-  Config c = scenario("fig8");
-  c.integrator.horizon = 60;
-  c.integrator.dt_out = 0.5;
+// output samples and end time, and final states within 1e-10 (the two differ
+// by libm's and the lanes' sin/cos rounding, amplified over 60 s). Second
+// setting: breakpoints (a v_o^d step at 7.3 s, the adaptive law off at 30 s)
+// and an output step that does not divide the horizon.
+void expect_lanes_are_scalar_runs(const Config& c) {
   const auto prob = batch_problem(c.params, c.integrator, -1.0, false);  // ReducedModel's events
   ASSERT_TRUE(prob);
   const ReducedModel m(c.params);
   std::vector<double> x0;
   std::vector<RunResult<4>> ref;
+  std::vector<long> ref_samples;
   for (int i = 0; i < 21; ++i) {
     const auto s = ReducedModel::initial_state({0.3 * std::sin(i), -0.2 * std::cos(1.7 * i), 0.5 + 0.02 * i, 0.0});
     x0.insert(x0.end(), s.data(), s.data() + 4);
     long samples = 0;
     ref.push_back(integrate(m, s, c.integrator, Backend::odeint, [&](double, const ReducedModel::State&) { ++samples; }));
-    ref.back().stats.rhs_evals = samples;  // the observer's count, compared below
+    ref_samples.push_back(samples);
   }
   for (batch::Kernel k : kernels()) {
     const Runs r = run_lanes(*prob, x0, k);
     for (std::size_t i = 0; i < ref.size(); ++i) {
       const batch::Outcome& o = r.out[i];
-      EXPECT_EQ(o.end, batch::End::completed) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(o.end, batch::End::completed) << batch::kernel_name(k) << " start " << i << ": " << ref[i].message;
       EXPECT_EQ(o.steps, ref[i].stats.steps) << batch::kernel_name(k) << " start " << i;
-      EXPECT_EQ(r.observed[i], ref[i].stats.rhs_evals) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(o.rhs_evals, ref[i].stats.rhs_evals) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(r.observed[i], ref_samples[i]) << batch::kernel_name(k) << " start " << i;
       EXPECT_EQ(o.t_end, ref[i].t_end);
       for (int j = 0; j < 4; ++j) EXPECT_NEAR(o.x_end[j], ref[i].x_end[j], 1e-10) << batch::kernel_name(k) << " start " << i;
     }
   }
+}
+
+TEST(Lanes, EveryLaneIsTheScalarOdeintRun) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  Config c = scenario("fig8");
+  c.integrator.horizon = 60;
+  c.integrator.dt_out = 0.5;
+  expect_lanes_are_scalar_runs(c);
+  c.params.motion.v_o = Signal::step(7.3, 0.0, 0.02);
+  c.params.adapt.t_off = 30.0;
+  c.integrator.dt_out = 0.7;
+  expect_lanes_are_scalar_runs(c);
+}
+
+// A custom motion signal (a std::function) cannot run in the lanes: the sweep
+// falls back to one trajectory at a time.
+TEST(Lanes, CustomSignalsStayScalar) {
+  Config c = scenario("fig8");
+  c.params.motion.phi_dot = Signal::custom([](double t) { return 0.06 * std::sin(0.3 * t); });
+  EXPECT_FALSE(batch_problem(c.params, c.integrator, -1.0, false));
 }
 
 // A start that is not finite ends at once; a step limit ends a lane at its
