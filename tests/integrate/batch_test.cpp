@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -206,6 +207,55 @@ TEST(Lanes, KernelsAgree) {
     EXPECT_EQ(kind(a.out[i].end), kind(b.out[i].end)) << i;
     EXPECT_NEAR(a.out[i].t_end, b.out[i].t_end, 1e-9 * std::max(1.0, a.out[i].t_end)) << i;
     for (int j = 0; j < 5; ++j) EXPECT_EQ(a.out[i].fired[j], b.out[i].fired[j]) << i;
+  }
+}
+
+// The event screen only skips interior scan points where it proves that no
+// event changes sign: with and without it, every run over the
+// region-of-attraction box (events of every kind, the certified-set level,
+// ideal sensing, k_delta = 1 with its grazes of f = 0) ends bit for bit the same.
+TEST(Lanes, TheEventScreenChangesNothing) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> e(-1.48, 1.48), d(0.097, 2.425);
+  std::vector<double> x0;
+  for (int i = 0; i < 1024; ++i) x0.insert(x0.end(), {e(rng), e(rng), 1 / d(rng), 0.0});
+  struct Case {
+    double k_delta, horizon, level;
+    bool ideal;
+  };
+  for (const Case& cs : {Case{33, 60, 0.04, false}, Case{33, 60, 0.04, true}, Case{1, 200, -1, false}}) {
+    Config c = scenario("fig8");
+    c.params.adapt.k_delta = cs.k_delta;
+    c.integrator.horizon = cs.horizon;
+    auto prob = batch_problem(c.params, c.integrator, cs.level, cs.ideal);
+    ASSERT_TRUE(prob);
+    for (batch::Kernel k : kernels()) {
+      prob->scan_always = true;
+      const Runs a = run_lanes(*prob, x0, k);
+      prob->scan_always = false;
+      const Runs b = run_lanes(*prob, x0, k);
+      std::map<int, int> ends;
+      for (std::size_t i = 0; i < a.out.size(); ++i) {
+        const batch::Outcome &p = a.out[i], &q = b.out[i];
+        ++ends[static_cast<int>(p.end)];
+        EXPECT_EQ(p.end, q.end) << batch::kernel_name(k) << " start " << i;
+        EXPECT_EQ(p.t_end, q.t_end) << batch::kernel_name(k) << " start " << i;
+        EXPECT_EQ(p.steps, q.steps) << batch::kernel_name(k) << " start " << i;
+        for (int j = 0; j < 4; ++j) EXPECT_EQ(p.x_end[j], q.x_end[j]) << batch::kernel_name(k) << " start " << i;
+        for (int j = 0; j < 5; ++j) EXPECT_EQ(p.fired[j], q.fired[j]) << batch::kernel_name(k) << " start " << i;
+      }
+      EXPECT_GE(ends.size(), 2u) << "the starts reach more than one kind of end";
+      long steps = 0, skipped = 0;
+      for (const auto& o : b.out) {
+        steps += o.steps;
+        skipped += o.scans_skipped;
+        EXPECT_EQ(a.out[static_cast<std::size_t>(&o - b.out.data())].scans_skipped, 0);
+      }
+      EXPECT_GT(skipped, steps / 10) << "the screen skips some interior points";
+      std::printf("%s k_delta %g ideal %d: %ld of %ld steps without interior points\n", batch::kernel_name(k),
+                  cs.k_delta, cs.ideal, skipped, steps);
+    }
   }
 }
 

@@ -42,6 +42,7 @@ struct Problem {
   double k_eps1, k_eps2, k_delta, t_on, t_off;  ///< (37), active on [t_on, t_off)
   SignalSpec v_o, phi_dot;
   double level;                       ///< c*; <= 0: no certified-set event
+  bool scan_always;                   ///< evaluate the scan's interior points on every step (no screen; its test)
   bool ideal_sensing;              ///< no f = 0 event
   // numerics (IntegratorOptions) and the run's segment ends (breakpoints in (0, T), then T)
   double rtol, atol, horizon, dt_out;
@@ -59,6 +60,7 @@ struct Outcome {
   bool fired[5];    ///< events whose root was reached (End::event, End::event_underflow)
   double dt;         ///< the step size that underflowed (End::underflow)
   long steps, rhs_evals, error_test_failures;
+  long scans_skipped;  ///< accepted steps whose interior event points the screen proved unneeded
 };
 
 /// Gives the next start: writes (eps1, eps2, delta_hat, phi_o) to x0 and returns

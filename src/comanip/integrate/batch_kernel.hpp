@@ -124,6 +124,8 @@ struct S {
 };
 struct G {
   V v[NE];
+  V s1, s2;     ///< sin eps1, sin eps2 there (for the event screen)
+  V phid, vo;   ///< phi_dot^d and v_o^d there (for the event screen)
 };
 
 [[gnu::always_inline]] inline V signal(const SignalSpec& s, V t) {
@@ -161,6 +163,10 @@ struct G {
   dx.v[1] = sel(on, e_hat * psi - p.k_eps2 * x.v[1], w_free);
   dx.v[2] = sel(on, -p.k_delta * (x.v[0] + x.v[1]) * psi, V{});
   if (!g) return;
+  g->s1 = s1;
+  g->s2 = s2;
+  g->phid = phid;
+  g->vo = vo;
   g->v[0] = c1;
   g->v[1] = c2;
   g->v[2] = x.v[2];
@@ -218,12 +224,31 @@ struct Lanes {
   int seg[W];
   long out_k[W];
   bool final_emitted[W];
-  long steps[W], rhs_evals[W], failures[W];
+  long steps[W], rhs_evals[W], failures[W], skipped[W];
 };
 
 /// g went from ga (nonzero) to gb across or onto its root (OdeintStepper::crosses).
 bool crosses(double ga, double gb) { return ga != 0 && (gb == 0 || __builtin_signbit(ga) != __builtin_signbit(gb)); }
 M crosses(V ga, V gb) { return mask(ga != 0) & (mask(gb == 0) | (((M)ga ^ (M)gb) < 0)); }
+
+/// to = from in the lanes of m (events and sines).
+void blend(M m, const G& from, G& to) {
+  for (int i = 0; i < NE; ++i) to.v[i] = sel(m, from.v[i], to.v[i]);
+  to.s1 = sel(m, from.s1, to.s1);
+  to.s2 = sel(m, from.s2, to.s2);
+  to.phid = sel(m, from.phid, to.phid);
+  to.vo = sel(m, from.vo, to.vo);
+}
+
+/// An interval [lo, hi] per lane (the event screen).
+struct Iv {
+  V lo, hi;
+};
+Iv operator*(double c, const Iv& a) { return c >= 0 ? Iv{c * a.lo, c * a.hi} : Iv{c * a.hi, c * a.lo}; }
+Iv mul(const Iv& a, const Iv& b) {
+  const V p = a.lo * b.lo, q = a.lo * b.hi, r = a.hi * b.lo, s = a.hi * b.hi;
+  return {vmin(vmin(p, q), vmin(r, s)), vmax(vmax(p, q), vmax(r, s))};
+}
 
 class Runner {
  public:
@@ -291,7 +316,7 @@ class Runner {
       L_.seg[l] = 0;
       L_.out_k[l] = 1;
       L_.final_emitted[l] = final_at_start_;
-      L_.steps[l] = L_.rhs_evals[l] = L_.failures[l] = 0;
+      L_.steps[l] = L_.rhs_evals[l] = L_.failures[l] = L_.skipped[l] = 0;
       L_.dt[l] = 0;  // reset(): forget the previous run's step size
       for (int k = 0; k < N; ++k) L_.x.v[k][l] = x0[k];
       begin_segment(l, 0.0);
@@ -323,7 +348,7 @@ class Runner {
       L_.dx.v[k] = sel(m, dx.v[k], L_.dx.v[k]);
       L_.dx_old.v[k] = sel(m, dx.v[k], L_.dx_old.v[k]);
     }
-    for (int k = 0; k < NE; ++k) L_.g.v[k] = sel(m, g.v[k], L_.g.v[k]);
+    blend(m, g, L_.g);
     for (int l = 0; l < W; ++l)
       if (L_.need_start[l]) {
         L_.need_start[l] = false;
@@ -379,6 +404,7 @@ class Runner {
     o.steps = L_.steps[l];
     o.rhs_evals = L_.rhs_evals[l];
     o.error_test_failures = L_.failures[l];
+    o.scans_skipped = L_.skipped[l];
     return o;
   }
 
@@ -475,26 +501,35 @@ class Runner {
       L_.k5.v[i] = sel(acc, k5.v[i], L_.k5.v[i]);
       L_.k6.v[i] = sel(acc, k6.v[i], L_.k6.v[i]);
     }
-    for (int i = 0; i < NE; ++i) L_.g.v[i] = sel(acc, g7.v[i], L_.g.v[i]);
+    blend(acc, g7, L_.g);
     L_.dt = sel(act, dt_next, L_.dt);
 
     // events at n_scan = 3 interior points of the accepted steps' interpolants,
-    // and which lanes see a sign change anywhere along their step
+    // and which lanes see a sign change anywhere along their step. The interior
+    // points are skipped when screen() proves for every accepted lane that no
+    // event changes sign anywhere in its step: the scan would find nothing there.
     G gs[n_scan + 1];
-    const V span = L_.t_new - L_.t_old;
-    for (int k = 1; k <= n_scan; ++k) {
-      const V tb = L_.t_old + span * static_cast<double>(k) / static_cast<double>(n_scan + 1);
-      S xb, unused;
-      interpolate(tb, xb);
-      eval(p_, vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
-    }
     gs[n_scan] = L_.g;
     M crossed{};
-    for (int i = 0; i < NE; ++i) {
-      V ga = g0.v[i];
-      for (int k = 0; k <= n_scan; ++k) {
-        crossed |= crosses(ga, gs[k].v[i]);
-        ga = gs[k].v[i];
+    const bool skip = !p_.scan_always && !any(acc & ~screen(g0, t, h, L_.dx_old, k3, k4, k5, k6, k7));  // dx_old: this step's k1
+    if (skip) {
+      for (int i = 0; i < NE; ++i) crossed |= crosses(g0.v[i], L_.g.v[i]);
+    }
+    if (!skip || any(crossed)) {
+      const V span = L_.t_new - L_.t_old;
+      for (int k = 1; k <= n_scan; ++k) {
+        const V tb = L_.t_old + span * static_cast<double>(k) / static_cast<double>(n_scan + 1);
+        S xb, unused;
+        interpolate(tb, xb);
+        eval(p_, vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
+      }
+      crossed = M{};
+      for (int i = 0; i < NE; ++i) {
+        V ga = g0.v[i];
+        for (int k = 0; k <= n_scan; ++k) {
+          crossed |= crosses(ga, gs[k].v[i]);
+          ga = gs[k].v[i];
+        }
       }
     }
 
@@ -503,6 +538,7 @@ class Runner {
       L_.rhs_evals[l] += 6;
       if (acc[l]) {
         ++L_.steps[l];
+        L_.skipped[l] += skip && !crossed[l];
         if (crossed[l]) scan(l, g0, gs);
         continue;
       }
@@ -524,6 +560,56 @@ class Runner {
         finish(l, fin[l] ? End::underflow : End::non_finite, tn, nullptr, nullptr, L_.dt[l]);
       }
     }
+  }
+
+  /// Lanes for which no event can change sign within the step [t, t + h] from
+  /// the state x_old with stages k (a sufficient condition, never a guess).
+  /// The dense output stays within x_old +- R, R_i = h sum_j W_j |k_ji| with
+  /// W_j >= max over [0, 1] of |w_j(theta)| (dense_weights); over that box,
+  /// interval bounds with |d sin|, |d cos| <= |d eps| and the motion's whole
+  /// range must keep cos eps1, cos eps2, delta_hat, f's numerator (D > 0 then)
+  /// and V_w - c* away from zero by a margin far above rounding.
+  M screen(const G& g0, V t, V h, const S& k1, const S& k3, const S& k4, const S& k5, const S& k6,
+           const S& k7) const {
+    constexpr double w1 = 0.1169, w3 = 0.4727, w4 = 0.6511, w5 = 0.3224, w6 = 0.1310, w7 = 0.0717;
+    V R[N];
+    for (int i = 0; i < N; ++i)
+      R[i] = 1.01 * vabs(h) *
+             (w1 * vabs(k1.v[i]) + w3 * vabs(k3.v[i]) + w4 * vabs(k4.v[i]) + w5 * vabs(k5.v[i]) +
+              w6 * vabs(k6.v[i]) + w7 * vabs(k7.v[i]));
+    const S& x = L_.x_old;
+    const V tiny = splat(1e-12);
+    M ok = mask(vabs(g0.v[0]) - R[0] > tiny) & mask(vabs(g0.v[1]) - R[1] > tiny) & mask(x.v[2] - R[2] > tiny);
+    const V tc = vmin(t, L_.t_left);
+    const M on = p_.adapt_enabled ? mask(tc >= p_.t_on) & mask(tc < p_.t_off) : M{};
+    if (!p_.ideal_sensing) {  // f's numerator over the box (its denominator D > 0 there by the cosines)
+      const Iv s1{g0.s1 - R[0], g0.s1 + R[0]}, c1{g0.v[0] - R[0], g0.v[0] + R[0]};
+      const Iv s2{g0.s2 - R[1], g0.s2 + R[1]}, c2{g0.v[1] - R[1], g0.v[1] + R[1]};
+      const Iv inv_dh{1.0 / (x.v[2] + R[2]), 1.0 / (x.v[2] - R[2])};
+      const Iv vw = mul(0.5 * within(g0.phid, h, p_.phi_dot), inv_dh);
+      const Iv vo = within(g0.vo, h, p_.v_o);
+      const Iv a = mul(Iv{s2.lo - s1.hi, s2.hi - s1.lo}, vo), b = mul(Iv{s1.lo + s2.lo, s1.hi + s2.hi}, vw);
+      const Iv kc{p_.k_p1 * c1.lo + p_.k_p2 * c2.lo, p_.k_p1 * c1.hi + p_.k_p2 * c2.hi};
+      const Iv fk = p_.f_d >= 0 ? Iv{p_.f_d * kc.lo, p_.f_d * kc.hi} : Iv{p_.f_d * kc.hi, p_.f_d * kc.lo};
+      const V lo = a.lo + b.lo - fk.hi, hi = a.hi + b.hi - fk.lo;
+      const V m = 1e-9 * (vmax(vabs(a.lo), vabs(a.hi)) + vmax(vabs(b.lo), vabs(b.hi)) + vmax(vabs(fk.lo), vabs(fk.hi)));
+      ok &= ~on | mask(lo > m) | mask(hi < -m);
+    }
+    if (p_.level > 0) {  // V_w - c* over the box
+      auto sq = [](V lo, V hi, V& qlo, V& qhi) {
+        const V a = lo * lo, b = hi * hi;
+        qhi = vmax(a, b);
+        qlo = sel(mask(lo > 0) | mask(hi < 0), vmin(a, b), V{});
+      };
+      V l0, h0, l1, h1, l2, h2;
+      sq(x.v[0] - R[0], x.v[0] + R[0], l0, h0);
+      sq(x.v[1] - R[1], x.v[1] + R[1], l1, h1);
+      sq(x.v[2] - R[2] - p_.delta, x.v[2] + R[2] - p_.delta, l2, h2);
+      const V vlo = 0.5 * (l0 + l1 + l2 / p_.k_delta) - p_.level, vhi = 0.5 * (h0 + h1 + h2 / p_.k_delta) - p_.level;
+      const V m = splat(1e-9 * p_.level);
+      ok &= ~on | mask(vlo > m) | mask(vhi < -m);
+    }
+    return ok;
   }
 
   /// Sign changes of lane l's events over its accepted step, between the step's
@@ -635,6 +721,16 @@ class Runner {
     for (int i = 0; i < N; ++i)
       x.v[i] = L_.x_old.v[i] + h * (w[0] * L_.dx_old.v[i] + w[2] * L_.k3.v[i] + w[3] * L_.k4.v[i] +
                                     w[4] * L_.k5.v[i] + w[5] * L_.k6.v[i] + w[6] * L_.dx.v[i]);
+  }
+
+  /// The values a motion signal can take within h of where it is v: a sinusoid
+  /// moves at most |amplitude omega| h; constants and steps do not move within
+  /// a step (a step's time is a segment end).
+  static Iv within(V v, V h, const SignalSpec& s) {
+    if (s.kind != 1) return {v, v};
+    const double rate = s.amplitude * s.omega;
+    const V dv = (rate < 0 ? -rate : rate) * vabs(h);
+    return {v - dv, v + dv};
   }
 
   static constexpr int n_scan = 3;
