@@ -131,6 +131,7 @@ void trajectory_lanes(benchmark::State& st) {
   for (int k = 0; k < 4; ++k) st.counters[fmt::format("x_end_{}", k)] = out.o[0].x_end[k];
   st.counters["steps"] = static_cast<double>(out.o[0].steps);
   st.counters["rhs_evals"] = static_cast<double>(out.o[0].rhs_evals);
+  st.counters["scans_skipped"] = static_cast<double>(out.o[0].scans_skipped);
   st.counters["gap_to_odeint"] = gap;
   st.counters["trajectories_per_s"] =
       benchmark::Counter(static_cast<double>(st.iterations() * lanes_batch), benchmark::Counter::kIsRate);

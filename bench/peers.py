@@ -101,7 +101,7 @@ class Reduced:
         return [a - self.ke1 * e1, a - self.ke2 * e2, -self.kd * (e1 + e2) * psi, self.delta * psi]
 
 
-def timed(fn, min_time=1.0, blocks=3):
+def timed(fn, min_time=1.0, blocks=5):
     """Seconds per call of fn, and its last result: the fastest of `blocks` blocks
     of repeated calls, each at least min_time / blocks long (the machine is shared:
     the minimum is the figure least disturbed by others, as for ensemble_bench)."""
@@ -201,7 +201,7 @@ def main():
         row_times = {f"comanip {b}": times[(b, rtol)] for b in ("cvode", "odeint", "lanes")}
         for name, fn in peer_runs(model, rtol).items():
             print(f"peers: {name} at rtol {rtol:g}", file=sys.stderr)
-            row_times[name], finals[name] = timed(fn, 0.5 if rtol < 1e-8 else 1.0)
+            row_times[name], finals[name] = timed(fn, 1.0 if rtol < 1e-8 else 2.0)
         for name in finals:
             wp.append([name, f"{rtol:g}", f"{np.max(np.abs(finals[name] - ref)):.3e}", f"{row_times[name]:.4e}"])
         if rtol == 1e-8:
@@ -254,10 +254,13 @@ def main():
         limit = rec["rhs_evals"] * r
         speed.append([f"{b} trajectory at rtol 1e-8 / its rhs evaluations alone ({rec['rhs_evals']:.0f} x {r * 1e9:.2f} ns)",
                       f"{cpu / limit:.2f}"])
-    # the lanes' arithmetic limit with the event scan: 3 interior event evaluations per step, each ~ one rhs
+    # the lanes' arithmetic limit with the event scan: 3 interior event evaluations
+    # (each ~ one rhs) in every step the event screen does not prove unneeded
     rec = results["trajectory/lanes/rtol_exp:8"][2]
-    with_scan = (rec["rhs_evals"] + 3 * rec["steps"]) * rhs_lane
-    speed.append(["lanes: (rhs + 3 scan points per step) x rhs/lanes, us", f"{with_scan * 1e6:.1f}"])
+    scanned = rec["steps"] - rec["scans_skipped"]
+    with_scan = (rec["rhs_evals"] + 3 * scanned) * rhs_lane
+    speed.append([f"lanes: steps whose interior event points the screen skipped", f"{rec['scans_skipped']:.0f} of {rec['steps']:.0f}"])
+    speed.append([f"lanes: (rhs + 3 scan points in {scanned:.0f} steps) x rhs/lanes, us", f"{with_scan * 1e6:.1f}"])
     speed.append(["lanes trajectory / that limit", f"{times[('lanes', 1e-8)] / with_scan:.2f}"])
     speed.append(["SciPy RK45 / comanip lanes", f"{t8['scipy RK45'] / t8['comanip lanes']:.0f}"])
     speed.append(["SciPy LSODA / comanip lanes", f"{t8['scipy LSODA'] / t8['comanip lanes']:.0f}"])
