@@ -1,16 +1,18 @@
 #pragma once
 // Many starts of the reduced closed loop (33)-(39) at once: Dormand-Prince 5(4)
 // in SIMD lanes (AVX-512: 8 doubles per register, or AVX2: 4), one trajectory
-// per lane, each lane with its own time, step size and step control. A lane that ends (horizon, event,
-// failure) takes the next start, so the lanes stay full.
+// per lane, each lane with its own time, step size and step control. A lane
+// that ends (horizon, event, failure) takes the next start, so the lanes stay full.
 //
 // Per lane this is the algorithm of OdeintStepper driven by run() (odeint.hpp,
 // integrate.hpp), written again over lanes: the same tableau, error test
 // max_i |err_i| / (atol + rtol |x_i|) <= 1, step-size rule, dense output,
 // breakpoint restarts, output grid, event scan at the step's end and n_scan = 3
 // interior points, Illinois root location, and underflow-at-a-root events. The
-// only arithmetic difference is trigonometry and pow from glibc's libmvec
-// (<= 4 ulp) instead of libm. Lanes never mix: a trajectory's numbers do not
+// scan's interior points are skipped where an interval bound proves that no
+// event changes sign in the step (Runner::screen; bit-identical results). The
+// only arithmetic differences are the lanes' own sin/cos (within 1.1e-16 of
+// libm) and libmvec's pow. Lanes never mix: a trajectory's numbers do not
 // depend on which lane it ran in or with which other starts, so results are
 // the same for any thread count or batch composition.
 //
@@ -19,8 +21,8 @@
 //
 // The kernel (batch_kernel.hpp, compiled by batch_avx2.cpp with -mavx2 -mfma
 // and by batch_avx512.cpp with AVX-512 too) runs only where the CPU has that
-// instruction set, so nothing it
-// defines may be shared with code compiled for plain x86-64: this header has no
+// instruction set, so nothing it defines may be shared with code compiled for
+// plain x86-64: this header has no
 // inline functions, no templates and only trivial aggregates (value-initialise
 // them with {}), and the kernel includes nothing but it and <immintrin.h>.
 #include <cstdint>
@@ -35,15 +37,15 @@ struct SignalSpec {
 
 struct Problem {
   // model
-  double delta;                        ///< 1 / d
-  double k_p1, k_p2, f_d;      ///< (19)-(21)
-  bool psi_printed;                ///< Variants::Psi::printed
-  bool adapt_enabled;
+  double delta;                                 ///< 1 / d
+  double k_p1, k_p2, f_d;                       ///< (19)-(21)
+  bool psi_printed;                             ///< Variants::Psi::printed
+  bool adapt_enabled;                           ///< (37) at all
   double k_eps1, k_eps2, k_delta, t_on, t_off;  ///< (37), active on [t_on, t_off)
-  SignalSpec v_o, phi_dot;
-  double level;                       ///< c*; <= 0: no certified-set event
-  bool scan_always;                   ///< evaluate the scan's interior points on every step (no screen; its test)
-  bool ideal_sensing;              ///< no f = 0 event
+  SignalSpec v_o, phi_dot;                      ///< (3), (14)
+  double level;                                 ///< c*; <= 0: no certified-set event
+  bool ideal_sensing;                           ///< no f = 0 event
+  bool scan_always;                             ///< no event screen: the interior points on every step (its test)
   // numerics (IntegratorOptions) and the run's segment ends (breakpoints in (0, T), then T)
   double rtol, atol, horizon, dt_out;
   long max_steps;
@@ -57,8 +59,8 @@ struct Outcome {
   End end;
   double t_end;
   double x_end[4];
-  bool fired[5];    ///< events whose root was reached (End::event, End::event_underflow)
-  double dt;         ///< the step size that underflowed (End::underflow)
+  bool fired[5];  ///< events whose root was reached (End::event, End::event_underflow)
+  double dt;      ///< the step size that underflowed (End::underflow)
   long steps, rhs_evals, error_test_failures;
   long scans_skipped;  ///< accepted steps whose interior event points the screen proved unneeded
 };

@@ -71,7 +71,6 @@ bool any(M m) {
   return false;
 }
 
-
 /// sin and cos of every lane, |error| <= 1 ulp of 1 for |x| <= 1e5 (tests/integrate/batch_test.cpp).
 /// x = k pi/2 + r with |r| <= pi/4 (Cody-Waite in three parts, exact by FMA for
 /// |k| < 2^26), then Taylor polynomials to x^15 and x^16 on r (truncation
