@@ -5,6 +5,7 @@
 //   COMANIP_LANE_NS     the namespace of that TU's integrate() and sincos()
 // Includes nothing that code for plain x86-64 could share (see batch.hpp).
 #include "comanip/integrate/batch.hpp"
+#include "comanip/integrate/illinois.hpp"
 
 #if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
@@ -645,29 +646,12 @@ class Runner {
 
   /// Root of event i in (a, b] by the Illinois method on lane l's interpolant.
   double locate(int l, int i, double a, double b, double ga, double gb) {
-    if (gb == 0) return b;
-    double x[N], g[NE];
-    int side = 0;
-    const double eps = 2.220446049250313e-16;
-    for (int it = 0; it < 100 && b - a > 4 * eps * (__builtin_fabs(b) > 1 ? __builtin_fabs(b) : 1.0); ++it) {
-      const double c = (a * gb - b * ga) / (gb - ga);
+    return illinois(a, b, ga, gb, [&](double c) {
+      double x[N], g[NE];
       interpolate(l, c, x);
       events1(l, c, x, g);
-      const double gc = g[i];
-      if (gc == 0) return c;
-      if (__builtin_signbit(gc) == __builtin_signbit(gb)) {
-        b = c;
-        gb = gc;
-        if (side == -1) ga *= 0.5;
-        side = -1;
-      } else {
-        a = c;
-        ga = gc;
-        if (side == +1) gb *= 0.5;
-        side = +1;
-      }
-    }
-    return b;
+      return g[i];
+    });
   }
 
   /// Does x_end at t_new + dt lie across an event's root from lane l's current point?

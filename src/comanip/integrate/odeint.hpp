@@ -23,6 +23,7 @@
 #include <cmath>
 #include <limits>
 
+#include "comanip/integrate/illinois.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/integrate/stepper.hpp"
 
@@ -194,27 +195,11 @@ class OdeintStepper {
   /// Root of event i in (a, b], where g_i(a) = ga and g_i(b) = gb differ in sign,
   /// by the Illinois method on the interpolant.
   double locate(int i, double a, double b, double ga, double gb) {
-    if (gb == 0) return b;
-    std::array<double, Model::n_events> g{};
-    int side = 0;
-    for (int it = 0; it < 100 && b - a > 4 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(b)); ++it) {
-      const double c = (a * gb - b * ga) / (gb - ga);
+    return illinois(a, b, ga, gb, [&](double c) {
+      std::array<double, Model::n_events> g{};
       g_all_at(c, g);
-      const double gc = g[i];
-      if (gc == 0) return c;
-      if (std::signbit(gc) == std::signbit(gb)) {
-        b = c;
-        gb = gc;
-        if (side == -1) ga *= 0.5;
-        side = -1;
-      } else {
-        a = c;
-        ga = gc;
-        if (side == +1) gb *= 0.5;
-        side = +1;
-      }
-    }
-    return b;
+      return g[static_cast<std::size_t>(i)];
+    });
   }
 
   Advance<Model> fail(Advance<Model>& a, Status s, std::string msg, State& x, double& t) {
