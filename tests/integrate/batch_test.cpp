@@ -213,7 +213,8 @@ TEST(Lanes, KernelsAgree) {
 // The event screen only skips interior scan points where it proves that no
 // event changes sign: with and without it, every run over the
 // region-of-attraction box (events of every kind, the certified-set level,
-// ideal sensing, k_delta = 1 with its grazes of f = 0) ends bit for bit the same.
+// ideal sensing, k_delta = 1 with its grazes of f = 0, a moving v_o^d, a step in
+// it and the adaptive law switched off, the printed psi) ends bit for bit the same.
 TEST(Lanes, TheEventScreenChangesNothing) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   std::mt19937_64 rng(5);
@@ -223,10 +224,18 @@ TEST(Lanes, TheEventScreenChangesNothing) {
   struct Case {
     double k_delta, horizon, level;
     bool ideal;
+    int motion = 0;  // 1: v_o^d sinusoid; 2: v_o^d step at 4 s, adaptive law off at 20 s, printed psi
   };
-  for (const Case& cs : {Case{33, 60, 0.04, false}, Case{33, 60, 0.04, true}, Case{1, 200, -1, false}}) {
+  for (const Case& cs : {Case{33, 60, 0.04, false}, Case{33, 60, 0.04, true}, Case{1, 200, -1, false},
+                         Case{33, 60, 0.04, false, 1}, Case{1, 60, -1, false, 2}}) {
     Config c = scenario("fig8");
     c.params.adapt.k_delta = cs.k_delta;
+    if (cs.motion == 1) c.params.motion.v_o = Signal::sinusoid(0.03, 0.7, 0.2, 0.01);
+    if (cs.motion == 2) {
+      c.params.motion.v_o = Signal::step(4.0, 0.0, -0.04);
+      c.params.adapt.t_off = 20.0;
+      c.params.variants.psi = Variants::Psi::printed;
+    }
     c.integrator.horizon = cs.horizon;
     auto prob = batch_problem(c.params, c.integrator, cs.level, cs.ideal);
     ASSERT_TRUE(prob);
@@ -253,8 +262,8 @@ TEST(Lanes, TheEventScreenChangesNothing) {
         EXPECT_EQ(a.out[static_cast<std::size_t>(&o - b.out.data())].scans_skipped, 0);
       }
       EXPECT_GT(skipped, steps / 10) << "the screen skips some interior points";
-      std::printf("%s k_delta %g ideal %d: %ld of %ld steps without interior points\n", batch::kernel_name(k),
-                  cs.k_delta, cs.ideal, skipped, steps);
+      std::printf("%s k_delta %g ideal %d motion %d: %ld of %ld steps without interior points\n",
+                  batch::kernel_name(k), cs.k_delta, cs.ideal, cs.motion, skipped, steps);
     }
   }
 }
