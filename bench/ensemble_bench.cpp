@@ -21,12 +21,15 @@
 namespace comanip {
 namespace {
 
-Config settings() {
+// dt_out = 60: no output grid, the final state only; the ensemble and bare
+// cases also run with the sweeps' default grid (dense = 1: dt_out 0.05 s, 1200
+// samples per trajectory, each observed by the sweep engine).
+Config settings(bool dense = false) {
   Config c = scenario("fig8");
   c.integrator.horizon = 60.0;
   c.integrator.rtol = 1e-8;
   c.integrator.atol = 1e-10;  // rtol / 100, as in bench/peers.py
-  c.integrator.dt_out = 60.0;  // no output grid: the final state only
+  c.integrator.dt_out = dense ? 0.05 : 60.0;
   return c;
 }
 
@@ -112,7 +115,7 @@ void trajectory_lanes(benchmark::State& st) {
   struct Out {
     std::vector<batch::Outcome> o = std::vector<batch::Outcome>(lanes_batch);
   } out;
-  auto observe = [](void*, long, double, const double*) {};
+  auto observe = [](void*, long, double, const double*, const double*) {};
   auto done = [](void* ctx, long i, const batch::Outcome& o) { static_cast<Out*>(ctx)->o[static_cast<std::size_t>(i)] = o; };
   for (auto _ : st) {
     batch::integrate(*prob, starts.data(), lanes_batch, &out, observe, done);
@@ -157,7 +160,7 @@ RoaSpec ensemble_spec(long path) {
 
 // The sweep engine (RoaSweep: classification, peaks, convergence time, events).
 void ensemble(benchmark::State& st) {
-  const Config c = settings();
+  const Config c = settings(st.range(2) != 0);
   const RoaSpec spec = ensemble_spec(st.range(1));
   omp_set_num_threads(static_cast<int>(st.range(0)));
   RoaSweep sweep(c.params, c.integrator, spec);
@@ -172,12 +175,14 @@ void ensemble(benchmark::State& st) {
 }
 BENCHMARK(ensemble)
     ->Name("ensemble")
-    ->ArgNames({"threads", "path"})  // path: 0 cvode, 1 odeint, 2 odeint in SIMD lanes
-    ->Args({1, cvode_path})
-    ->Args({1, odeint_path})
-    ->Args({2, odeint_path})
-    ->Args({1, lanes_path})
-    ->Args({2, lanes_path})
+    ->ArgNames({"threads", "path", "dense"})  // path: 0 cvode, 1 odeint, 2 odeint in SIMD lanes
+    ->Args({1, cvode_path, 0})
+    ->Args({1, odeint_path, 0})
+    ->Args({2, odeint_path, 0})
+    ->Args({1, lanes_path, 0})
+    ->Args({2, lanes_path, 0})
+    ->Args({1, odeint_path, 1})
+    ->Args({1, lanes_path, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -185,7 +190,7 @@ BENCHMARK(ensemble)
 // baseline of the sweep engine's cost per trajectory.
 template <class Stepper>
 void bare(benchmark::State& st) {
-  const Config c = settings();
+  const Config c = settings(st.range(0) != 0);
   const RoaSpec spec = ensemble_spec(odeint_path);
   const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
   const ReducedModel m(c.params);
@@ -204,7 +209,7 @@ void bare(benchmark::State& st) {
 }
 // The same starts through the lanes directly (no rows, no certified-set test).
 void bare_lanes(benchmark::State& st) {
-  const Config c = settings();
+  const Config c = settings(st.range(0) != 0);
   const RoaSpec spec = ensemble_spec(lanes_path);
   const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
   const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
@@ -216,7 +221,7 @@ void bare_lanes(benchmark::State& st) {
     starts.insert(starts.end(), s.data(), s.data() + 4);
   }
   double sink = 0;
-  auto observe = [](void*, long, double, const double*) {};
+  auto observe = [](void*, long, double, const double*, const double*) {};
   auto done = [](void* ctx, long, const batch::Outcome& o) { *static_cast<double*>(ctx) += o.x_end[0]; };
   long n = 0;
   for (auto _ : st) {
@@ -226,9 +231,9 @@ void bare_lanes(benchmark::State& st) {
   }
   st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
 }
-BENCHMARK(bare_lanes)->Name("bare/lanes")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(bare<CvodeStepper<ReducedModel>>)->Name("bare/cvode")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(bare<OdeintStepper<ReducedModel>>)->Name("bare/odeint")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(bare_lanes)->Name("bare/lanes")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(bare<CvodeStepper<ReducedModel>>)->Name("bare/cvode")->ArgName("dense")->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(bare<OdeintStepper<ReducedModel>>)->Name("bare/odeint")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace comanip

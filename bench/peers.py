@@ -232,14 +232,19 @@ def main():
 
     # comanip's own figures (seconds per trajectory).
     per = lambda name, real=False: results[name][1 if real else 0] / 1024
-    ens = lambda threads, path: f"ensemble/threads:{threads}/path:{path}/real_time"
+    ens = lambda threads, path, dense=0: f"ensemble/threads:{threads}/path:{path}/dense:{dense}/real_time"
+    bare = lambda b, dense=0: f"bare/{b}/dense:{dense}/real_time"
     kernel = results["trajectory/lanes/rtol_exp:8"][2].get("label", "?")
     speed = [
-        ["sweep engine / bare trajectory (cvode, 1 thread)", f"{per(ens(1, 0)) / per('bare/cvode/real_time'):.2f}"],
-        ["sweep engine / bare trajectory (odeint, 1 thread)", f"{per(ens(1, 1)) / per('bare/odeint/real_time'):.2f}"],
-        ["sweep engine / bare trajectory (lanes, 1 thread)", f"{per(ens(1, 2)) / per('bare/lanes/real_time'):.2f}"],
+        ["sweep engine / bare trajectory (cvode, 1 thread)", f"{per(ens(1, 0)) / per(bare('cvode')):.2f}"],
+        ["sweep engine / bare trajectory (odeint, 1 thread)", f"{per(ens(1, 1)) / per(bare('odeint')):.2f}"],
+        ["sweep engine / bare trajectory (lanes, 1 thread)", f"{per(ens(1, 2)) / per(bare('lanes')):.2f}"],
         ["sweep engine (lanes) / bare trajectory (odeint, the fastest single trajectory)",
-         f"{per(ens(1, 2)) / per('bare/odeint/real_time'):.2f}"],
+         f"{per(ens(1, 2)) / per(bare('odeint')):.2f}"],
+        ["with dt_out 0.05 s (1200 observed samples): sweep engine / bare (odeint, 1 thread)",
+         f"{per(ens(1, 1, 1)) / per(bare('odeint', 1)):.2f}"],
+        ["with dt_out 0.05 s: sweep engine / bare (lanes, 1 thread)", f"{per(ens(1, 2, 1)) / per(bare('lanes', 1)):.2f}"],
+        ["with dt_out 0.05 s: sweep trajectories/s (lanes, 1 thread)", f"{1 / per(ens(1, 2, 1), True):.0f}"],
         ["sweep trajectories/s, cvode, 1 thread", f"{1 / per(ens(1, 0), True):.0f}"],
         ["sweep trajectories/s, odeint, 1 thread", f"{1 / per(ens(1, 1), True):.0f}"],
         ["sweep trajectories/s, odeint, 2 threads", f"{1 / per(ens(2, 1), True):.0f}"],

@@ -102,7 +102,7 @@ Runs run_lanes(const batch::Problem& p, const std::vector<double>& x0, batch::Ke
   const long n = static_cast<long>(x0.size() / 4);
   r.out.resize(static_cast<std::size_t>(n));
   r.observed.resize(static_cast<std::size_t>(n));
-  auto observe = [](void* ctx, long i, double, const double*) { ++static_cast<Runs*>(ctx)->observed[static_cast<std::size_t>(i)]; };
+  auto observe = [](void* ctx, long i, double, const double*, const double*) { ++static_cast<Runs*>(ctx)->observed[static_cast<std::size_t>(i)]; };
   auto done = [](void* ctx, long i, const batch::Outcome& o) { static_cast<Runs*>(ctx)->out[static_cast<std::size_t>(i)] = o; };
   batch::integrate(p, x0.data(), n, &r, observe, done, k);
   return r;

@@ -263,13 +263,18 @@ struct RowRecorder {
 
   void observe(double t, const ReducedModel::State& x) {
     const auto e = model->errors(t, x);
-    const auto ft = force_terms(e, p->force);
+    observe(t, x[0], x[1], x[2], trig(e), e);
+  }
+
+  /// The same with the trigonometry and the motion at t already known (the lanes give them).
+  void observe(double t, double eps1, double eps2, double delta_hat, const Trig<double>& tr, const Errors<double>& e) {
+    const auto ft = force_terms(tr, e, p->force);
     row.peak_df = std::max({row.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
     const double s1 = norm(e.v_o - e.v_omega_hat, p->force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
     const double s2 = norm(e.v_o + e.v_omega_hat, p->force.k_p2 * ft.df2);
     row.peak_speed = std::max({row.peak_speed, s1, s2});
-    inside = std::abs(x[0]) <= spec->tol_eps && std::abs(x[1]) <= spec->tol_eps &&
-             std::abs(1.0 / x[2] - p->plant.d) <= spec->tol_d * p->plant.d;
+    inside = std::abs(eps1) <= spec->tol_eps && std::abs(eps2) <= spec->tol_eps &&
+             std::abs(1.0 / delta_hat - p->plant.d) <= spec->tol_d * p->plant.d;
     if (!inside) last_out = t;
   }
 
@@ -391,8 +396,11 @@ void RoaSweep::run_lanes(long start, long n, std::vector<RoaRow>& rows) const {
     }
     return -1;
   };
-  auto observe = [](void* ctx, long k, double t, const double* x) {
-    static_cast<Queue*>(ctx)->recs[static_cast<std::size_t>(k)].observe(t, ReducedModel::State(x[0], x[1], x[2], x[3]));
+  auto observe = [](void* ctx, long k, double t, const double* x, const double* aux) {
+    // aux: the lanes' cos, sin of eps1, eps2 and v_o^d, phi_dot^d at t (batch.hpp)
+    const Trig<double> tr{aux[0], aux[1], aux[2], aux[3]};
+    const Errors<double> e{x[0], x[1], 0.5 * aux[5] / x[2], aux[4]};  // as ReducedModel::errors
+    static_cast<Queue*>(ctx)->recs[static_cast<std::size_t>(k)].observe(t, x[0], x[1], x[2], tr, e);
   };
   auto done = [](void* ctx, long k, const batch::Outcome& o) {
     auto* q = static_cast<Queue*>(ctx);

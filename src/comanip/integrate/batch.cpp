@@ -60,9 +60,9 @@ void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe ob
     std::copy(a->x0 + 4 * a->next, a->x0 + 4 * a->next + 4, x);
     return a->next++;
   };
-  auto obs = [](void* c, long i, double t, const double* x) {
+  auto obs = [](void* c, long i, double t, const double* x, const double* aux) {
     auto* a = static_cast<Array*>(c);
-    a->observe(a->ctx, i, t, x);
+    a->observe(a->ctx, i, t, x, aux);
   };
   auto fin = [](void* c, long i, const Outcome& o) {
     auto* a = static_cast<Array*>(c);

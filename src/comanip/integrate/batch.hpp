@@ -68,8 +68,10 @@ struct Outcome {
 /// Gives the next start: writes (eps1, eps2, delta_hat, phi_o) to x0 and returns
 /// its id (>= 0, passed to Observe and Done), or -1 when there are no more.
 using Next = long (*)(void* ctx, double* x0);
-/// Called at every output time (as run()'s observer) and at an event or failure.
-using Observe = void (*)(void* ctx, long i, double t, const double* x);
+/// Called at every output time (as run()'s observer) and at an event or failure,
+/// with aux = {cos eps1, sin eps1, cos eps2, sin eps2, v_o^d(t), phi_dot^d(t)}
+/// there (computed on the lanes, so the observer needs no trigonometry of its own).
+using Observe = void (*)(void* ctx, long i, double t, const double* x, const double* aux);
 /// Called once per start when its run ends.
 using Done = void (*)(void* ctx, long i, const Outcome& o);
 

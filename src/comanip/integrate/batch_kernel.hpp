@@ -266,6 +266,7 @@ class Runner {
     for (;;) {
       for (;;) {  // start segments, then settle every lane whose step already covers its target
         start_pending();
+        emit_outputs();
         bool changed = false;
         for (int l = 0; l < W; ++l)
           if (L_.active[l]) changed = service(l) || changed;
@@ -310,7 +311,7 @@ class Runner {
         done_(ctx_, i, o);
         continue;
       }
-      observe_(ctx_, i, 0.0, x0);
+      observe1(i, 0.0, x0);
       L_.index[l] = i;
       L_.active[l] = true;
       L_.seg[l] = 0;
@@ -360,40 +361,89 @@ class Runner {
 
   /// run()'s output and segment logic for lane l while its last step covers the
   /// current target. Returns true if the lane changed (a new segment or start).
-  bool service(int l) {
-    if (L_.need_start[l]) return false;
+  /// run()'s output grid for every lane at once: while some lanes' last steps
+  /// cover their next output time (and it is not past the segment's end),
+  /// interpolate and evaluate those lanes there together, and observe.
+  void emit_outputs() {
     for (;;) {
-      const double T = p_.horizon, seg_end = p_.stops[L_.seg[l]];
-      const bool want_output = L_.out_k[l] <= n_out_ || !L_.final_emitted[l];
-      const double tk = want_output ? (out_time(L_.out_k[l]) < T ? out_time(L_.out_k[l]) : T) : T;
-      const double target = tk < seg_end ? tk : seg_end;
-      if (L_.t_new[l] < target) {
-        if (L_.steps[l] >= p_.max_steps) {
-          finish(l, End::step_limit, L_.t_new[l], nullptr);
-          return true;
+      M m{};
+      V tk = L_.t_new;
+      for (int l = 0; l < W; ++l) {
+        if (!L_.active[l] || L_.need_start[l]) continue;
+        if (L_.out_k[l] > n_out_ && L_.final_emitted[l]) continue;
+        const double t = out_time(L_.out_k[l]) < p_.horizon ? out_time(L_.out_k[l]) : p_.horizon;
+        if (t <= L_.t_new[l] && t <= p_.stops[L_.seg[l]]) {
+          m[l] = -1;
+          tk[l] = t;
         }
-        return false;
       }
-      double x[N];
-      interpolate(l, target, x);
-      if (want_output && target == tk) {
-        observe_(ctx_, L_.index[l], tk, x);
+      if (!any(m)) return;
+      S x, unused;
+      interpolate(tk, x);
+      for (int i = 0; i < N; ++i) x.v[i] = sel(mask(tk >= L_.t_new), L_.x.v[i], sel(mask(tk <= L_.t_old), L_.x_old.v[i], x.v[i]));
+      G g;
+      eval(p_, tk, x, unused, &g);  // at t itself, as the observer's own model would (a step's value at its time)
+      for (int l = 0; l < W; ++l) {
+        if (!m[l]) continue;
+        double xl[N], aux[6];
+        for (int i = 0; i < N; ++i) xl[i] = x.v[i][l];
+        fill_aux(g, l, aux);
+        observe_(ctx_, L_.index[l], tk[l], xl, aux);
         if (L_.out_k[l] > n_out_) L_.final_emitted[l] = true;
         ++L_.out_k[l];
       }
-      if (target < seg_end) continue;
-      if (L_.seg[l] + 1 == p_.n_stops) {
-        Outcome o = outcome(l, End::completed, target, x);
-        const long i = L_.index[l];
-        refill(l);
-        done_(ctx_, i, o);
+    }
+  }
+
+  static void fill_aux(const G& g, int l, double* aux) {
+    aux[0] = g.v[0][l];
+    aux[1] = g.s1[l];
+    aux[2] = g.v[1][l];
+    aux[3] = g.s2[l];
+    aux[4] = g.vo[l];
+    aux[5] = g.phid[l];
+  }
+
+  /// Observes one start at (t, x) outside the output grid (its start, its end).
+  void observe1(long i, double t, const double* x) {
+    S xs, unused;
+    for (int k = 0; k < N; ++k) xs.v[k] = splat(x[k]);
+    G g;
+    eval(p_, splat(t), xs, unused, &g);
+    double aux[6];
+    fill_aux(g, 0, aux);
+    observe_(ctx_, i, t, x, aux);
+  }
+
+  /// run()'s segment logic for lane l once emit_outputs() has observed every
+  /// output its last step covers. Returns true if the lane changed (a new
+  /// segment, an end, a new start).
+  bool service(int l) {
+    if (L_.need_start[l]) return false;
+    const double T = p_.horizon, seg_end = p_.stops[L_.seg[l]];
+    const bool want_output = L_.out_k[l] <= n_out_ || !L_.final_emitted[l];
+    const double tk = want_output ? (out_time(L_.out_k[l]) < T ? out_time(L_.out_k[l]) : T) : T;
+    const double target = tk < seg_end ? tk : seg_end;
+    if (L_.t_new[l] < target) {
+      if (L_.steps[l] >= p_.max_steps) {
+        finish(l, End::step_limit, L_.t_new[l], nullptr);
         return true;
       }
-      ++L_.seg[l];
-      for (int k = 0; k < N; ++k) L_.x.v[k][l] = x[k];
-      begin_segment(l, target);
+      return false;
+    }
+    double x[N];
+    interpolate(l, seg_end, x);  // target == seg_end: the outputs before it are out
+    if (L_.seg[l] + 1 == p_.n_stops) {
+      Outcome o = outcome(l, End::completed, seg_end, x);
+      const long i = L_.index[l];
+      refill(l);
+      done_(ctx_, i, o);
       return true;
     }
+    ++L_.seg[l];
+    for (int k = 0; k < N; ++k) L_.x.v[k][l] = x[k];
+    begin_segment(l, seg_end);
+    return true;
   }
 
   Outcome outcome(int l, End end, double t, const double* x) const {
@@ -417,7 +467,7 @@ class Runner {
     bool fin = true;
     for (int k = 0; k < N; ++k) fin = fin && __builtin_isfinite(o.x_end[k]);
     const long i = L_.index[l];
-    if (fin) observe_(ctx_, i, t, o.x_end);
+    if (fin) observe1(i, t, o.x_end);
     refill(l);
     done_(ctx_, i, o);
   }
