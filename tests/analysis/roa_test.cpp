@@ -218,17 +218,23 @@ TEST(Sweep, RowsDoNotDependOnTheThreadCount) {
   }
 }
 
+/// 1024 Sobol' samples over the ROA study's box (eps_i in +-85 deg, d_hat in [0.097, 2.425] m).
+RoaSpec study_box() {
+  RoaSpec spec;
+  spec.n = 1024;
+  spec.eps1 = {-85 * std::numbers::pi / 180, 85 * std::numbers::pi / 180};
+  spec.eps2 = spec.eps1;
+  spec.d_hat = {0.097, 2.425};
+  return spec;
+}
+
 // The fast path (odeint, bench/) and the reference (CVODE) classify a sweep the
 // same. The sweep is the ROA study's: every fate occurs (certified, singular by
 // delta_hat -> 0 blow-ups and by f = 0, undecided at a short horizon).
 TEST(Sweep, FastPathClassifiesAsTheReference) {
   Config c = scenario("fig8");
   c.integrator.horizon = 60;
-  RoaSpec spec;
-  spec.n = 1024;
-  spec.eps1 = {-85 * std::numbers::pi / 180, 85 * std::numbers::pi / 180};
-  spec.eps2 = spec.eps1;
-  spec.d_hat = {0.097, 2.425};
+  RoaSpec spec = study_box();
   auto rows_with = [&](Backend b) {
     spec.backend = b;
     RoaSweep sweep(c.params, c.integrator, spec);
@@ -247,18 +253,15 @@ TEST(Sweep, FastPathClassifiesAsTheReference) {
 }
 
 // The SIMD lanes run, per lane, the scalar odeint backend's algorithm; only
-// libmvec's trigonometry (<= 4 ulp) differs from libm's. On the 1024-sample
-// sweep above every fate is the same, and the times, peaks and convergence
-// times agree to what rounding amplified over a 60 s run allows (1e-6 relative,
-// measured 1e-9). Also: the lanes' rows do not depend on the thread count.
+// their sin/cos (within 1.1e-16 of libm's) and libmvec's pow differ. On the
+// 1024-sample sweep above every fate is the same, and the end and convergence
+// times and the peaks agree to what rounding amplified over a 60 s run allows
+// (1e-6 relative; measured 1.2e-11). Also: the lanes' rows do not depend on
+// the thread count.
 TEST(Sweep, LanesClassifyAsTheScalarBackend) {
   Config c = scenario("fig8");
   c.integrator.horizon = 60;
-  RoaSpec spec;
-  spec.n = 1024;
-  spec.eps1 = {-85 * std::numbers::pi / 180, 85 * std::numbers::pi / 180};
-  spec.eps2 = spec.eps1;
-  spec.d_hat = {0.097, 2.425};
+  RoaSpec spec = study_box();
   spec.backend = Backend::odeint;
   spec.lanes = false;
   const auto scalar = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
@@ -267,8 +270,13 @@ TEST(Sweep, LanesClassifyAsTheScalarBackend) {
   if (!sweep.lanes()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   const auto lanes = sweep.run_chunk(0, spec.n);
   ASSERT_EQ(scalar.size(), lanes.size());
-  auto near = [](double a, double b) { return (std::isnan(a) && std::isnan(b)) || std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(a)); };
-  double worst = 0;
+  double worst = 0;  // largest relative gap seen
+  auto near = [&](double a, double b) {
+    if (std::isnan(a) && std::isnan(b)) return true;
+    const double gap = std::abs(a - b) / std::max(1.0, std::abs(a));
+    worst = std::max(worst, gap);
+    return gap <= 1e-6;
+  };
   for (std::size_t i = 0; i < scalar.size(); ++i) {
     const RoaRow &s = scalar[i], &l = lanes[i];
     EXPECT_EQ(s.fate, l.fate) << "sample " << i << ": " << s.reason << " | " << l.reason;
@@ -279,10 +287,9 @@ TEST(Sweep, LanesClassifyAsTheScalarBackend) {
       EXPECT_TRUE(near(s.peak_speed, l.peak_speed)) << i;
     }
     EXPECT_EQ(s.reason.substr(0, s.reason.find(" at t =")), l.reason.substr(0, l.reason.find(" at t =")));
-    if (std::isfinite(s.t_end)) worst = std::max(worst, std::abs(s.t_end - l.t_end));
   }
-  RecordProperty("worst_t_end_gap", std::to_string(worst));
-  std::printf("worst t_end gap %.3g s\n", worst);
+  RecordProperty("worst_relative_gap", std::to_string(worst));
+  std::printf("worst relative gap (end and convergence times, peaks) %.3g\n", worst);
   omp_set_num_threads(1);
   const auto one = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
   omp_set_num_threads(2);

@@ -295,27 +295,20 @@ struct RowRecorder {
 
   /// The lanes' outcome as run() would have reported it (status, message; integrate.hpp, odeint.hpp).
   void finish(const batch::Outcome& o, long max_steps) {
-    const auto at = [&](const std::string& what) { return fmt::format("{} at t = {:.9g} s", what, o.t_end); };
+    using message::at_time;
     switch (o.end) {
       case batch::End::completed: return finish(Status::completed, o.t_end, "");
       case batch::End::event:
       case batch::End::event_underflow: {
         std::array<bool, RoaModel::n_events> fired{};
-        std::string names;
-        for (int i = 0; i < RoaModel::n_events; ++i) {
-          fired[static_cast<std::size_t>(i)] = o.fired[i];
-          if (!o.fired[i]) continue;
-          if (!names.empty()) names += ',';
-          names += RoaModel::event_names[static_cast<std::size_t>(i)];
-        }
-        return finish(RoaModel::event_status(fired), o.t_end, at("event " + names));
+        std::copy(o.fired, o.fired + RoaModel::n_events, fired.begin());
+        return finish(event_status<RoaModel>(fired), o.t_end, message::events(fired, RoaModel::event_names, o.t_end));
       }
-      case batch::End::step_limit:
-        return finish(Status::step_limit, o.t_end, at(fmt::format("max_steps = {} reached", max_steps)));
-      case batch::End::non_finite: return finish(Status::non_finite, o.t_end, at("state or right-hand side not finite"));
+      case batch::End::step_limit: return finish(Status::step_limit, o.t_end, at_time(message::step_limit(max_steps), o.t_end));
+      case batch::End::non_finite: return finish(Status::non_finite, o.t_end, at_time(message::non_finite, o.t_end));
       case batch::End::underflow:
-        return finish(Status::solver_failure, o.t_end, at(fmt::format("step size underflow ({:.3g} s)", o.dt)));
-      case batch::End::initial_non_finite: return finish(Status::non_finite, o.t_end, "initial state not finite");
+        return finish(Status::solver_failure, o.t_end, at_time(message::step_underflow(o.dt), o.t_end));
+      case batch::End::initial_non_finite: return finish(Status::non_finite, o.t_end, message::initial_non_finite);
     }
   }
 };

@@ -122,8 +122,9 @@ struct RoaSummary {
 /// CVODE memory) per OpenMP thread. run_chunk() classifies samples
 /// [start, start + n) in parallel and returns them in index order, so results do
 /// not depend on the thread count, and chunks can be spread over processes.
-/// With spec.lanes and odeint, blocks of 128 samples go through the SIMD lanes
-/// (the same Dormand-Prince and events, 4 trajectories per instruction).
+/// With spec.lanes and odeint, the chunk's samples go through the SIMD lanes
+/// (the same Dormand-Prince and events, 4 or 8 trajectories per instruction),
+/// every thread pulling starts from one queue.
 class RoaSweep {
  public:
   RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec);  ///< validates

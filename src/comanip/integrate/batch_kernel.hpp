@@ -357,10 +357,14 @@ class Runner {
       }
   }
 
-  double out_time(long k) const { return k <= n_out_ ? k * p_.dt_out : p_.horizon; }
+  /// Lane l's next output time (run()'s grid, then the horizon once), or +inf when all are out.
+  double next_output(int l) const {
+    const long k = L_.out_k[l];
+    if (k > n_out_ && L_.final_emitted[l]) return __builtin_inf();
+    const double t = k <= n_out_ ? k * p_.dt_out : p_.horizon;
+    return t < p_.horizon ? t : p_.horizon;
+  }
 
-  /// run()'s output and segment logic for lane l while its last step covers the
-  /// current target. Returns true if the lane changed (a new segment or start).
   /// run()'s output grid for every lane at once: while some lanes' last steps
   /// cover their next output time (and it is not past the segment's end),
   /// interpolate and evaluate those lanes there together, and observe.
@@ -370,8 +374,7 @@ class Runner {
       V tk = L_.t_new;
       for (int l = 0; l < W; ++l) {
         if (!L_.active[l] || L_.need_start[l]) continue;
-        if (L_.out_k[l] > n_out_ && L_.final_emitted[l]) continue;
-        const double t = out_time(L_.out_k[l]) < p_.horizon ? out_time(L_.out_k[l]) : p_.horizon;
+        const double t = next_output(l);
         if (t <= L_.t_new[l] && t <= p_.stops[L_.seg[l]]) {
           m[l] = -1;
           tk[l] = t;
@@ -420,9 +423,7 @@ class Runner {
   /// segment, an end, a new start).
   bool service(int l) {
     if (L_.need_start[l]) return false;
-    const double T = p_.horizon, seg_end = p_.stops[L_.seg[l]];
-    const bool want_output = L_.out_k[l] <= n_out_ || !L_.final_emitted[l];
-    const double tk = want_output ? (out_time(L_.out_k[l]) < T ? out_time(L_.out_k[l]) : T) : T;
+    const double seg_end = p_.stops[L_.seg[l]], tk = next_output(l);
     const double target = tk < seg_end ? tk : seg_end;
     if (L_.t_new[l] < target) {
       if (L_.steps[l] >= p_.max_steps) {
@@ -474,14 +475,13 @@ class Runner {
 
   // -- one step on every lane
 
-  void stage(V t, const S& x0, V h, const S* k[], const double* a, int n, S& out, G* g = nullptr) {
-    S xs;
+  /// One stage: xs = x0 + h sum_j a_j k_j, out = f(t, xs) (and the events there if g).
+  void stage(V t, const S& x0, V h, const S* k[], const double* a, int n, S& xs, S& out, G* g = nullptr) {
     for (int i = 0; i < N; ++i) {
       V acc = a[0] * k[0]->v[i];
       for (int j = 1; j < n; ++j) acc += a[j] * k[j]->v[i];
       xs.v[i] = x0.v[i] + h * acc;
     }
-    if (g) stage_x_ = xs;
     eval(p_, vmin(t, L_.t_left), xs, out, g);
   }
 
@@ -490,39 +490,38 @@ class Runner {
     const M last = mask(L_.dt >= room);
     const V h = sel(last, room, L_.dt);
     const S& k1 = L_.dx;
-    S k2, k3, k4, k5, k6, k7;
+    S xs, x5, k2, k3, k4, k5, k6, k7;
     G g7;
     {
       const S* k[] = {&k1};
       const double a[] = {a21};
-      stage(t + c2 * h, L_.x, h, k, a, 1, k2);
+      stage(t + c2 * h, L_.x, h, k, a, 1, xs, k2);
     }
     {
       const S* k[] = {&k1, &k2};
       const double a[] = {a31, a32};
-      stage(t + c3 * h, L_.x, h, k, a, 2, k3);
+      stage(t + c3 * h, L_.x, h, k, a, 2, xs, k3);
     }
     {
       const S* k[] = {&k1, &k2, &k3};
       const double a[] = {a41, a42, a43};
-      stage(t + c4 * h, L_.x, h, k, a, 3, k4);
+      stage(t + c4 * h, L_.x, h, k, a, 3, xs, k4);
     }
     {
       const S* k[] = {&k1, &k2, &k3, &k4};
       const double a[] = {a51, a52, a53, a54};
-      stage(t + c5 * h, L_.x, h, k, a, 4, k5);
+      stage(t + c5 * h, L_.x, h, k, a, 4, xs, k5);
     }
     {
       const S* k[] = {&k1, &k2, &k3, &k4, &k5};
       const double a[] = {a61, a62, a63, a64, a65};
-      stage(t + h, L_.x, h, k, a, 5, k6);
+      stage(t + h, L_.x, h, k, a, 5, xs, k6);
     }
     {
       const S* k[] = {&k1, &k2, &k3, &k4, &k5, &k6};
       const double a[] = {b1, 0.0, b3, b4, b5, b6};
-      stage(t + h, L_.x, h, k, a, 6, k7, &g7);  // FSAL: k7 = f(t + h, x5), with the events there
+      stage(t + h, L_.x, h, k, a, 6, x5, k7, &g7);  // FSAL: k7 = f(t + h, x5), with the events there
     }
-    const S& x5 = stage_x_;
     V en{};
     M fin = ~M{};
     for (int i = 0; i < N; ++i) {
@@ -616,8 +615,8 @@ class Runner {
   /// the state x_old with stages k (a sufficient condition, never a guess).
   /// The dense output stays within x_old +- R, R_i = h sum_j W_j |k_ji| with
   /// W_j >= max over [0, 1] of |w_j(theta)| (dense_weights); over that box,
-  /// interval bounds with |d sin|, |d cos| <= |d eps| and the motion's whole
-  /// range must keep cos eps1, cos eps2, delta_hat, f's numerator (D > 0 then)
+  /// interval bounds with |d sin|, |d cos| <= |d eps| and the motion's rate
+  /// over the step (within()) must keep cos eps1, cos eps2, delta_hat, f's numerator (D > 0 then)
   /// and V_w - c* away from zero by a margin far above rounding.
   M screen(const G& g0, V t, V h, const S& k1, const S& k3, const S& k4, const S& k5, const S& k6,
            const S& k7) const {
@@ -775,7 +774,6 @@ class Runner {
   long n_out_ = 0;
   bool final_at_start_ = false;
   Lanes L_{};
-  S stage_x_{};
 };
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "comanip/integrate/messages.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/integrate/stepper.hpp"
 
@@ -120,7 +121,7 @@ class CvodeStepper {
     const std::string name = sundials::flag_name(flag);
     if (flag == CV_TOO_MUCH_WORK && !rhs_failed_) {
       a.status = Status::step_limit;
-      a.message = fmt::format("max_steps = {} reached", opt_.max_steps);
+      a.message = message::step_limit(opt_.max_steps);
     } else if (rhs_failed_ || flag == CV_RHSFUNC_FAIL || flag == CV_FIRST_RHSFUNC_ERR ||
                flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR) {
       a.status = Status::non_finite;

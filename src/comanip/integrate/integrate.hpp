@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "comanip/integrate/cvode.hpp"
+#include "comanip/integrate/messages.hpp"
 #include "comanip/integrate/odeint.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/integrate/result.hpp"
@@ -48,7 +49,7 @@ RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename M
   res.x_end = x;
   if (!x.allFinite()) {
     res.status = Status::non_finite;
-    res.message = "initial state not finite";
+    res.message = message::initial_non_finite;
     return res;
   }
   observe(t, x);
@@ -79,16 +80,10 @@ RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename M
       res.x_end = x;
       if (a.kind == Advance<Model>::event) {
         res.status = event_status<Model>(a.fired);
-        std::string names;
-        for (int i = 0; i < Model::n_events; ++i)
-          if (a.fired[i]) {
-            if (!names.empty()) names += ',';
-            names += Model::event_names[i];
-          }
-        res.message = fmt::format("event {} at t = {:.9g} s", names, t);
+        res.message = message::events(a.fired, Model::event_names, t);
       } else {
         res.status = a.status;
-        res.message = fmt::format("{} at t = {:.9g} s", a.message, t);
+        res.message = message::at_time(a.message, t);
       }
       if (x.allFinite()) observe(t, x);
       return res;

@@ -24,6 +24,7 @@
 #include <limits>
 
 #include "comanip/integrate/illinois.hpp"
+#include "comanip/integrate/messages.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/integrate/stepper.hpp"
 
@@ -60,12 +61,12 @@ class OdeintStepper {
   Advance<Model> advance(double t_target, long steps_left, State& x, double& t) {
     Advance<Model> a;
     while (t_new_ < t_target) {
-      if (steps_left-- <= 0) return fail(a, Status::step_limit, fmt::format("max_steps = {} reached", opt_.max_steps), x, t);
+      if (steps_left-- <= 0) return fail(a, Status::step_limit, message::step_limit(opt_.max_steps), x, t);
       switch (step()) {
         case StepResult::accepted: break;
-        case StepResult::non_finite: return fail(a, Status::non_finite, "state or right-hand side not finite", x, t);
+        case StepResult::non_finite: return fail(a, Status::non_finite, message::non_finite, x, t);
         case StepResult::underflow:
-          return fail(a, Status::solver_failure, fmt::format("step size underflow ({:.3g} s)", dt_), x, t);
+          return fail(a, Status::solver_failure, message::step_underflow(dt_), x, t);
         case StepResult::event_underflow:
           t = t_new_;
           x = x_new_;
