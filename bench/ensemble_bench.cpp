@@ -56,7 +56,7 @@ BENCHMARK(rhs<ReducedModel>)->Name("rhs/reduced");
 // registers included): the per-lane cost of one evaluation, counter ns_per_point.
 void rhs_lanes(benchmark::State& st) {
   const Config c = settings();
-  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+  const auto prob = batch_problem(c.params, c.integrator, Backend::odeint, -1.0, false);
   if (!prob) return st.SkipWithError("no SIMD lanes on this CPU");
   const long n = 1024;
   std::vector<double> t(n), x, dx(4 * n);
@@ -99,15 +99,17 @@ void trajectory(benchmark::State& st) {
   st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 // The same trajectory in the SIMD lanes: a batch of 1024 copies of the fig8 start
-// (integrate/batch.hpp), time per trajectory = time per batch / 1024. The final
-// state must match the scalar odeint backend's (the algorithm is the same;
-// only libmvec's trigonometry differs): gap_to_odeint, and an error if > 1e-9.
+// (integrate/batch.hpp), time per trajectory = time per batch / 1024, with
+// Dormand-Prince 5(4) (B = odeint) or DOP853 (B = dop853). The final state must
+// match the scalar backend's (the algorithm is the same; only the lanes'
+// trigonometry and FMA contraction differ): gap_to_scalar, an error if > 1e-9.
 constexpr long lanes_batch = 1024;
+template <Backend B>
 void trajectory_lanes(benchmark::State& st) {
   Config c = settings();
   c.integrator.rtol = std::pow(10.0, -static_cast<double>(st.range(0)));
   c.integrator.atol = c.integrator.rtol / 100;
-  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+  const auto prob = batch_problem(c.params, c.integrator, B, -1.0, false);
   if (!prob) return st.SkipWithError("no SIMD lanes on this CPU");
   const auto x0 = ReducedModel::initial_state(c.initial);
   std::vector<double> starts;
@@ -121,27 +123,29 @@ void trajectory_lanes(benchmark::State& st) {
     batch::integrate(*prob, starts.data(), lanes_batch, &out, observe, done);
     benchmark::DoNotOptimize(out.o.data());
   }
-  OdeintStepper<ReducedModel> stepper(c.integrator);
-  const auto r = run(ReducedModel(c.params), stepper, x0, c.integrator, [](double, const ReducedModel::State&) {});
+  const auto r = integrate(ReducedModel(c.params), x0, c.integrator, B);
   double gap = 0;
   for (const auto& o : out.o) {
     if (o.end != batch::End::completed) return st.SkipWithError("a lane did not complete");
     for (int k = 0; k < 4; ++k) gap = std::max(gap, std::abs(o.x_end[k] - r.x_end[k]));
   }
-  if (gap > 1e-9) return st.SkipWithError("lanes and scalar odeint disagree");
+  if (gap > 1e-9) return st.SkipWithError("lanes and the scalar backend disagree");
   st.SetLabel(batch::kernel_name(batch::Kernel::best));
   st.counters["batch"] = static_cast<double>(lanes_batch);
   for (int k = 0; k < 4; ++k) st.counters[fmt::format("x_end_{}", k)] = out.o[0].x_end[k];
   st.counters["steps"] = static_cast<double>(out.o[0].steps);
   st.counters["rhs_evals"] = static_cast<double>(out.o[0].rhs_evals);
   st.counters["scans_skipped"] = static_cast<double>(out.o[0].scans_skipped);
-  st.counters["gap_to_odeint"] = gap;
+  st.counters["dense_skipped"] = static_cast<double>(out.o[0].dense_skipped);
+  st.counters["gap_to_scalar"] = gap;
   st.counters["trajectories_per_s"] =
       benchmark::Counter(static_cast<double>(st.iterations() * lanes_batch), benchmark::Counter::kIsRate);
 }
-BENCHMARK(trajectory_lanes)->Name("trajectory/lanes")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(trajectory_lanes<Backend::odeint>)->Name("trajectory/lanes")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(trajectory_lanes<Backend::dop853>)->Name("trajectory/lanes_dop853")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(trajectory<CvodeStepper<ReducedModel>>)->Name("trajectory/cvode")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(trajectory<OdeintStepper<ReducedModel>>)->Name("trajectory/odeint")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(trajectory<Dop853Stepper<ReducedModel>>)->Name("trajectory/dop853")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 
 // The sweep's samples: 1024 Sobol' starts around the fig8 start, integrated to
 // the horizon (no certified-set stop), so every trajectory costs what a bare one does.
@@ -212,7 +216,7 @@ void bare_lanes(benchmark::State& st) {
   const Config c = settings(st.range(0) != 0);
   const RoaSpec spec = ensemble_spec(lanes_path);
   const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
-  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+  const auto prob = batch_problem(c.params, c.integrator, Backend::odeint, -1.0, false);
   if (!prob) return st.SkipWithError("no SIMD lanes on this CPU");
   std::vector<double> starts;
   for (long i = 0; i < spec.n; ++i) {

@@ -1,6 +1,6 @@
 // The SIMD lanes (integrate/batch.hpp): their trigonometry against libm, the
 // AVX2 and AVX-512 kernels against each other, and a lane against the scalar
-// odeint backend, whose algorithm every lane runs. Whole sweeps through the
+// odeint or dop853 backend, whose algorithm every lane runs. Whole sweeps through the
 // lanes against the scalar backend: tests/analysis/roa_test.cpp.
 #include <gtest/gtest.h>
 
@@ -17,6 +17,9 @@
 
 namespace comanip {
 namespace {
+
+/// The lanes' two methods, as the backends whose runs they repeat.
+constexpr Backend kLaneMethods[] = {Backend::odeint, Backend::dop853};
 
 std::vector<batch::Kernel> kernels() {
   std::vector<batch::Kernel> k;
@@ -67,7 +70,7 @@ TEST(Lanes, RightHandSideIsTheReducedModel) {
   c.params.adapt.t_off = 5.0;
   for (auto variant : {Variants::Psi::derived, Variants::Psi::printed}) {
     c.params.variants.psi = variant;
-    const auto prob = batch_problem(c.params, c.integrator, -1.0, false);
+    const auto prob = batch_problem(c.params, c.integrator, Backend::odeint, -1.0, false);
     ASSERT_TRUE(prob);
     const ReducedModel m(c.params);
     std::mt19937_64 rng(11);
@@ -109,14 +112,17 @@ Runs run_lanes(const batch::Problem& p, const std::vector<double>& x0, batch::Ke
 }
 
 // One start per lane and more starts than lanes, from the fig8 start with
-// perturbations: every lane ends as the scalar odeint backend's run() on the
-// reduced model (no certified-set event) does, with the same number of steps,
-// output samples and end time, and final states within 1e-10 (the two differ
-// by libm's and the lanes' sin/cos rounding, amplified over 60 s). Second
-// setting: breakpoints (a v_o^d step at 7.3 s, the adaptive law off at 30 s)
-// and an output step that does not divide the horizon.
-void expect_lanes_are_scalar_runs(const Config& c) {
-  const auto prob = batch_problem(c.params, c.integrator, -1.0, false);  // ReducedModel's events
+// perturbations: every lane ends as the scalar backend's run() on the reduced
+// model (no certified-set event) does, with the same number of steps, output
+// samples and end time, and final states within 1e-10 (the two differ by
+// libm's and the lanes' sin/cos rounding and FMA contraction, amplified over
+// 60 s). The same right-hand-side count too, but for DOP853's dense-output
+// stages in the steps where the lanes proved them unneeded (run() always
+// evaluates them for its interior event points). Second setting: breakpoints
+// (a v_o^d step at 7.3 s, the adaptive law off at 30 s) and an output step that
+// does not divide the horizon.
+void expect_lanes_are_scalar_runs(const Config& c, Backend b) {
+  const auto prob = batch_problem(c.params, c.integrator, b, -1.0, false);  // ReducedModel's events
   ASSERT_TRUE(prob);
   const ReducedModel m(c.params);
   std::vector<double> x0;
@@ -126,7 +132,7 @@ void expect_lanes_are_scalar_runs(const Config& c) {
     const auto s = ReducedModel::initial_state({0.3 * std::sin(i), -0.2 * std::cos(1.7 * i), 0.5 + 0.02 * i, 0.0});
     x0.insert(x0.end(), s.data(), s.data() + 4);
     long samples = 0;
-    ref.push_back(integrate(m, s, c.integrator, Backend::odeint, [&](double, const ReducedModel::State&) { ++samples; }));
+    ref.push_back(integrate(m, s, c.integrator, b, [&](double, const ReducedModel::State&) { ++samples; }));
     ref_samples.push_back(samples);
   }
   for (batch::Kernel k : kernels()) {
@@ -135,7 +141,10 @@ void expect_lanes_are_scalar_runs(const Config& c) {
       const batch::Outcome& o = r.out[i];
       EXPECT_EQ(o.end, batch::End::completed) << batch::kernel_name(k) << " start " << i << ": " << ref[i].message;
       EXPECT_EQ(o.steps, ref[i].stats.steps) << batch::kernel_name(k) << " start " << i;
-      EXPECT_EQ(o.rhs_evals, ref[i].stats.rhs_evals) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(o.rhs_evals + 3 * o.dense_skipped, ref[i].stats.rhs_evals) << batch::kernel_name(k) << " start " << i;
+      if (b == Backend::odeint) {
+        EXPECT_EQ(o.dense_skipped, 0);
+      }
       EXPECT_EQ(r.observed[i], ref_samples[i]) << batch::kernel_name(k) << " start " << i;
       EXPECT_EQ(o.t_end, ref[i].t_end);
       for (int j = 0; j < 4; ++j) EXPECT_NEAR(o.x_end[j], ref[i].x_end[j], 1e-10) << batch::kernel_name(k) << " start " << i;
@@ -143,16 +152,20 @@ void expect_lanes_are_scalar_runs(const Config& c) {
   }
 }
 
-TEST(Lanes, EveryLaneIsTheScalarOdeintRun) {
+class LaneMethod : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(LaneMethod, EveryLaneIsTheScalarRun) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   Config c = scenario("fig8");
   c.integrator.horizon = 60;
   c.integrator.dt_out = 0.5;
-  expect_lanes_are_scalar_runs(c);
+  expect_lanes_are_scalar_runs(c, GetParam());
+  c.integrator.dt_out = 60;  // no output inside the steps: DOP853's dense stages only where the events need them
+  expect_lanes_are_scalar_runs(c, GetParam());
   c.params.motion.v_o = Signal::step(7.3, 0.0, 0.02);
   c.params.adapt.t_off = 30.0;
   c.integrator.dt_out = 0.7;
-  expect_lanes_are_scalar_runs(c);
+  expect_lanes_are_scalar_runs(c, GetParam());
 }
 
 // A custom motion signal (a std::function) cannot run in the lanes: the sweep
@@ -160,15 +173,15 @@ TEST(Lanes, EveryLaneIsTheScalarOdeintRun) {
 TEST(Lanes, CustomSignalsStayScalar) {
   Config c = scenario("fig8");
   c.params.motion.phi_dot = Signal::custom([](double t) { return 0.06 * std::sin(0.3 * t); });
-  EXPECT_FALSE(batch_problem(c.params, c.integrator, -1.0, false));
+  EXPECT_FALSE(batch_problem(c.params, c.integrator, Backend::odeint, -1.0, false));
 }
 
 // A start that is not finite ends at once; a step limit ends a lane at its
 // max_steps-th step, as OdeintStepper's; the other lanes are not disturbed.
-TEST(Lanes, BadStartsAndStepLimitsEndOnlyTheirLane) {
+TEST_P(LaneMethod, BadStartsAndStepLimitsEndOnlyTheirLane) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   Config c = scenario("fig8");
-  auto prob = batch_problem(c.params, c.integrator, -1.0, true);
+  auto prob = batch_problem(c.params, c.integrator, GetParam(), -1.0, true);
   ASSERT_TRUE(prob);
   std::vector<double> x0{0.1, -0.05, 1 / 0.7, 0, NAN, 0, 1, 0, 0.1, -0.05, 1 / 0.7, 0};
   for (batch::Kernel k : kernels()) {
@@ -179,10 +192,10 @@ TEST(Lanes, BadStartsAndStepLimitsEndOnlyTheirLane) {
     EXPECT_EQ(r.out[0].t_end, r.out[2].t_end);
     for (int j = 0; j < 4; ++j) EXPECT_EQ(r.out[0].x_end[j], r.out[2].x_end[j]);  // lanes do not mix
     batch::Problem limited = *prob;
-    limited.max_steps = 25;
+    limited.max_steps = 10;
     const Runs l = run_lanes(limited, x0, k);
     EXPECT_EQ(l.out[0].end, batch::End::step_limit);
-    EXPECT_EQ(l.out[0].steps, 25);
+    EXPECT_EQ(l.out[0].steps, 10);
   }
 }
 
@@ -192,10 +205,10 @@ TEST(Lanes, BadStartsAndStepLimitsEndOnlyTheirLane) {
 // end times that agree to rounding. At a square-root approach to delta_hat = 0
 // one kernel may see the root by the underflow test and the other by the scan,
 // 1e-13 s apart (start 502): both are that event.
-TEST(Lanes, KernelsAgree) {
+TEST_P(LaneMethod, KernelsAgree) {
   if (batch::best_kernel() != batch::Kernel::avx512) GTEST_SKIP() << "needs AVX-512 to compare with AVX2";
   Config c = scenario("fig8");
-  auto prob = batch_problem(c.params, c.integrator, 0.04, false);
+  auto prob = batch_problem(c.params, c.integrator, GetParam(), 0.04, false);
   ASSERT_TRUE(prob);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> e(-1.4, 1.4), d(0.1, 2.0);
@@ -215,7 +228,7 @@ TEST(Lanes, KernelsAgree) {
 // region-of-attraction box (events of every kind, the certified-set level,
 // ideal sensing, k_delta = 1 with its grazes of f = 0, a moving v_o^d, a step in
 // it and the adaptive law switched off, the printed psi) ends bit for bit the same.
-TEST(Lanes, TheEventScreenChangesNothing) {
+TEST_P(LaneMethod, TheEventScreenChangesNothing) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> e(-1.48, 1.48), d(0.097, 2.425);
@@ -237,7 +250,8 @@ TEST(Lanes, TheEventScreenChangesNothing) {
       c.params.variants.psi = Variants::Psi::printed;
     }
     c.integrator.horizon = cs.horizon;
-    auto prob = batch_problem(c.params, c.integrator, cs.level, cs.ideal);
+    c.integrator.dt_out = cs.horizon;  // no output inside a step: DOP853's dense stages only where the events need them
+    auto prob = batch_problem(c.params, c.integrator, GetParam(), cs.level, cs.ideal);
     ASSERT_TRUE(prob);
     for (batch::Kernel k : kernels()) {
       prob->scan_always = true;
@@ -255,18 +269,26 @@ TEST(Lanes, TheEventScreenChangesNothing) {
         for (int j = 0; j < 5; ++j) EXPECT_EQ(p.fired[j], q.fired[j]) << batch::kernel_name(k) << " start " << i;
       }
       EXPECT_GE(ends.size(), 2u) << "the starts reach more than one kind of end";
-      long steps = 0, skipped = 0;
+      long steps = 0, skipped = 0, dense_skipped = 0;
       for (const auto& o : b.out) {
         steps += o.steps;
         skipped += o.scans_skipped;
+        dense_skipped += o.dense_skipped;
         EXPECT_EQ(a.out[static_cast<std::size_t>(&o - b.out.data())].scans_skipped, 0);
+        EXPECT_EQ(a.out[static_cast<std::size_t>(&o - b.out.data())].dense_skipped, 0);
       }
-      EXPECT_GT(skipped, steps / 10) << "the screen skips some interior points";
-      std::printf("%s k_delta %g ideal %d motion %d: %ld of %ld steps without interior points\n",
-                  batch::kernel_name(k), cs.k_delta, cs.ideal, cs.motion, skipped, steps);
+      // all lanes of a register must pass for their interior points to be
+      // skipped; DOP853's dense stages are counted per lane
+      EXPECT_GT(GetParam() == Backend::dop853 ? dense_skipped : skipped, steps / 10) << "the screen clears some steps";
+      std::printf("%s %s k_delta %g ideal %d motion %d: %ld of %ld steps without interior points, %ld without dense stages\n",
+                  to_string(GetParam()), batch::kernel_name(k), cs.k_delta, cs.ideal, cs.motion, skipped, steps,
+                  dense_skipped);
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Methods, LaneMethod, ::testing::ValuesIn(kLaneMethods),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
 
 TEST(Lanes, AnUnrunnableKernelIsAnError) {
   batch::Problem p{};

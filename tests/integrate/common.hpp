@@ -31,6 +31,6 @@ std::pair<RunResult<Model::dim>, Samples<typename Model::State>> run_recorded(co
   return {r, s};
 }
 
-inline const Backend kBackends[] = {Backend::cvode, Backend::odeint};
+inline const Backend kBackends[] = {Backend::cvode, Backend::odeint, Backend::dop853};
 
 }  // namespace comanip::testing

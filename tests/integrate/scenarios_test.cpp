@@ -97,7 +97,7 @@ TEST_P(FullVsReduced, Fig8TrajectoriesAgree) {
   EXPECT_LT(df, 10.0 * bound);  // |f| <= 10 N
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, FullVsReduced, ::testing::Values(Backend::cvode, Backend::odeint),
+INSTANTIATE_TEST_SUITE_P(Backends, FullVsReduced, ::testing::Values(Backend::cvode, Backend::odeint, Backend::dop853),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
 }  // namespace

@@ -152,7 +152,7 @@ TEST_P(LyapunovTrajectory, WeightedNonIncreasingOnFig8WithKDelta33) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, LyapunovTrajectory, ::testing::Values(Backend::cvode, Backend::odeint),
+INSTANTIATE_TEST_SUITE_P(Backends, LyapunovTrajectory, ::testing::Values(Backend::cvode, Backend::odeint, Backend::dop853),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
 }  // namespace

@@ -210,9 +210,11 @@ struct RoaClassifier::Impl {
   RoaModel model;
   std::optional<CvodeStepper<RoaModel>> cvode;
   std::optional<OdeintStepper<RoaModel>> odeint;
+  std::optional<Dop853Stepper<RoaModel>> dop853;
   Impl(const ModelParams& pp, const IntegratorOptions& o, const RoaSpec& s, const CertifiedSet& c)
       : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0, s.ideal_sensing) {
     if (s.backend == Backend::cvode) cvode.emplace(o);
+    else if (s.backend == Backend::dop853) dop853.emplace(o);
     else odeint.emplace(o);
   }
 };
@@ -321,7 +323,9 @@ RoaRow RoaClassifier::classify(long index, double eps1, double eps2, double d_ha
   if (rec.begin(index, eps1, eps2, d_hat, m.cert)) return rec.row;
   auto observe = [&](double t, const ReducedModel::State& x) { rec.observe(t, x); };
   const auto x0 = ReducedModel::initial_state({eps1, eps2, d_hat, 0.0});
-  const auto r = m.cvode ? run(m.model, *m.cvode, x0, m.opt, observe) : run(m.model, *m.odeint, x0, m.opt, observe);
+  const auto r = m.cvode    ? run(m.model, *m.cvode, x0, m.opt, observe)
+                 : m.dop853 ? run(m.model, *m.dop853, x0, m.opt, observe)
+                            : run(m.model, *m.odeint, x0, m.opt, observe);
   rec.finish(r.status, r.t_end, r.message);
   return rec.row;
 }
@@ -361,8 +365,8 @@ RoaSweep::RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const Roa
       spec_(validated(spec, p, opt)),
       cert_(certified_set(p, opt.horizon, spec.ideal_sensing)),
       points_(spec.sampler, spec.grid, spec.n, spec.seed) {
-  if (spec.lanes && spec.backend == Backend::odeint)
-    lanes_ = batch_problem(p, opt, spec.stop_certified ? cert_.level : -1.0, spec.ideal_sensing);
+  if (spec.lanes && spec.backend != Backend::cvode)
+    lanes_ = batch_problem(p, opt, spec.backend, spec.stop_certified ? cert_.level : -1.0, spec.ideal_sensing);
   const int threads = std::max(1, omp_get_max_threads());
   for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<RoaClassifier>(p, opt, spec_, cert_));
 }

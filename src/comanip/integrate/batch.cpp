@@ -96,12 +96,13 @@ batch::SignalSpec spec(const Signal& s) {
 }
 }  // namespace
 
-std::optional<batch::Problem> batch_problem(const ModelParams& p, const IntegratorOptions& opt, double level,
-                                            bool ideal_sensing) {
-  if (!batch::available() || p.motion.v_o.kind == Signal::Kind::custom ||
+std::optional<batch::Problem> batch_problem(const ModelParams& p, const IntegratorOptions& opt, Backend backend,
+                                            double level, bool ideal_sensing) {
+  if (!batch::available() || backend == Backend::cvode || p.motion.v_o.kind == Signal::Kind::custom ||
       p.motion.phi_dot.kind == Signal::Kind::custom)
     return std::nullopt;
   batch::Problem b{};
+  b.method = backend == Backend::dop853 ? batch::Method::dop853 : batch::Method::dopri5;
   b.delta = 1.0 / p.plant.d;
   b.k_p1 = p.force.k_p1;
   b.k_p2 = p.force.k_p2;

@@ -1,20 +1,22 @@
 #pragma once
 // Many starts of the reduced closed loop (33)-(39) at once: Dormand-Prince 5(4)
-// in SIMD lanes (AVX-512: 8 doubles per register, or AVX2: 4), one trajectory
-// per lane, each lane with its own time, step size and step control. A lane
-// that ends (horizon, event, failure) takes the next start, so the lanes stay full.
+// or DOP853 in SIMD lanes (AVX-512: 8 doubles per register, or AVX2: 4), one
+// trajectory per lane, each lane with its own time, step size and step control.
+// A lane that ends (horizon, event, failure) takes the next start, so the lanes
+// stay full.
 //
-// Per lane this is the algorithm of OdeintStepper driven by run() (odeint.hpp,
-// integrate.hpp), written again over lanes: the same tableau, error test
-// max_i |err_i| / (atol + rtol |x_i|) <= 1, step-size rule, dense output,
+// Per lane this is the algorithm of OdeintStepper or Dop853Stepper driven by
+// run() (explicit_rk.hpp, odeint.hpp, dop853.hpp, integrate.hpp), written again
+// over lanes: the same tableau, error test, step-size rule, dense output,
 // breakpoint restarts, output grid, event scan at the step's end and n_scan = 3
 // interior points, Illinois root location, and underflow-at-a-root events. The
 // scan's interior points are skipped where an interval bound proves that no
-// event changes sign in the step (Runner::screen; bit-identical results). The
-// only arithmetic differences are the lanes' own sin/cos (within 1.1e-16 of
-// libm) and libmvec's pow. Lanes never mix: a trajectory's numbers do not
-// depend on which lane it ran in or with which other starts, so results are
-// the same for any thread count or batch composition.
+// event changes sign at them (Runner::screen; bit-identical results); DOP853's
+// three dense-output stages are then skipped too unless an output time falls
+// inside the step. The only arithmetic differences are the lanes' own sin/cos
+// (within 1.1e-16 of libm), libmvec's pow and FMA contraction. Lanes never mix:
+// a trajectory's numbers do not depend on which lane it ran in or with which
+// other starts, so results are the same for any thread count or batch composition.
 //
 // The events are RoaModel's (analysis/roa.cpp): cos eps1, cos eps2, delta_hat,
 // f while adapting (1 with ideal sensing), V_w - c* while adapting (1 if c* <= 0).
@@ -35,7 +37,11 @@ struct SignalSpec {
   double value, amplitude, omega, phase, t_step;
 };
 
+/// The lanes' Runge-Kutta pair: odeint's Dormand-Prince 5(4) or DOP853.
+enum class Method : std::int8_t { dopri5, dop853 };
+
 struct Problem {
+  Method method;
   // model
   double delta;                                 ///< 1 / d
   double k_p1, k_p2, f_d;                       ///< (19)-(21)
@@ -63,6 +69,7 @@ struct Outcome {
   double dt;      ///< the step size that underflowed (End::underflow)
   long steps, rhs_evals, error_test_failures;
   long scans_skipped;  ///< accepted steps whose interior event points the screen proved unneeded
+  long dense_skipped;  ///< DOP853: accepted steps whose 3 dense-output stages were not needed (run() evaluates them)
 };
 
 /// Gives the next start: writes (eps1, eps2, delta_hat, phi_o) to x0 and returns

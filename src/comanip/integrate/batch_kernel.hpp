@@ -1,10 +1,11 @@
-// The lanes of batch.hpp: Dormand-Prince 5(4) on W trajectories per SIMD
-// register. Included once per instruction set by batch_avx2.cpp (W = 4) and
+// The lanes of batch.hpp: Dormand-Prince 5(4) or DOP853 on W trajectories per
+// SIMD register. Included once per instruction set by batch_avx2.cpp (W = 4) and
 // batch_avx512.cpp (W = 8), each compiled for its own (src/CMakeLists.txt), with
 //   COMANIP_LANE_WIDTH  W
 //   COMANIP_LANE_NS     the namespace of that TU's integrate() and sincos()
 // Includes nothing that code for plain x86-64 could share (see batch.hpp).
 #include "comanip/integrate/batch.hpp"
+#include "comanip/integrate/dop853_tableau.hpp"
 #include "comanip/integrate/illinois.hpp"
 
 #if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
@@ -66,10 +67,17 @@ V vabs(V x) { return (V)((M)x & (M{} + 0x7fffffffffffffffLL)); }
 V vmin(V a, V b) { return sel(b < a, b, a); }  // std::min(a, b)
 V vmax(V a, V b) { return sel(a < b, b, a); }  // std::max(a, b)
 M is_finite(V x) { return mask(vabs(x) < splat(__builtin_inf())); }  // false for NaN and inf
+/// Some lane of m set (its sign bits, as masks are all ones or zero).
 bool any(M m) {
+#if COMANIP_LANE_WIDTH == 8 && defined(__AVX512DQ__)
+  return _mm512_movepi64_mask((__m512i)m) != 0;
+#elif COMANIP_LANE_WIDTH == 4
+  return _mm256_movemask_pd((__m256d)m) != 0;
+#else
   for (int l = 0; l < W; ++l)
     if (m[l]) return true;
   return false;
+#endif
 }
 
 /// sin and cos of every lane, |error| <= 1 ulp of 1 for |x| <= 1e5 (tests/integrate/batch_test.cpp).
@@ -214,9 +222,10 @@ void dense_weights(T th, T w[7]) {
 // ---- lanes
 
 struct Lanes {
-  // the last accepted step [t_old, t_new] and its stages (dense output)
-  V t_old, t_new, dt, t_stop, t_left;
-  S x_old, x, dx_old, dx, k3, k4, k5, k6;
+  // the last accepted step [t_old, t_new] of size h and its dense output:
+  // Dormand-Prince 5(4) from its stages, DOP853 from r (dop853_tableau.hpp)
+  V t_old, t_new, h, dt, t_stop, t_left;
+  S x_old, x, dx_old, dx, k3, k4, k5, k6, r[7];
   G g;  ///< events at (t_new, x)
   // per-lane bookkeeping
   long index[W];
@@ -224,7 +233,7 @@ struct Lanes {
   int seg[W];
   long out_k[W];
   bool final_emitted[W];
-  long steps[W], rhs_evals[W], failures[W], skipped[W];
+  long steps[W], rhs_evals[W], failures[W], skipped[W], dense_skipped[W];
 };
 
 /// g went from ga (nonzero) to gb across or onto its root (OdeintStepper::crosses).
@@ -249,6 +258,12 @@ Iv mul(const Iv& a, const Iv& b) {
   const V p = a.lo * b.lo, q = a.lo * b.hi, r = a.hi * b.lo, s = a.hi * b.hi;
   return {vmin(vmin(p, q), vmin(r, s)), vmax(vmax(p, q), vmax(r, s))};
 }
+
+/// Half-widths of a box around a state (per lane and component; the event screen).
+struct Box {
+  V r[N];
+};
+constexpr int NB = 3;  ///< the components the events depend on: eps1, eps2, delta_hat
 
 class Runner {
  public:
@@ -288,12 +303,13 @@ class Runner {
     L_.need_start[l] = false;
     L_.t_old[l] = L_.t_new[l] = 0;
     L_.t_stop[l] = L_.t_left[l] = 1;
-    L_.dt[l] = 1e-3;
+    L_.dt[l] = L_.h[l] = 1e-3;
     for (int i = 0; i < N; ++i) {
       const double v = i == 2 ? p_.delta : 0.0;
       L_.x.v[i][l] = L_.x_old.v[i][l] = v;
       L_.dx.v[i][l] = L_.dx_old.v[i][l] = 0;
       L_.k3.v[i][l] = L_.k4.v[i][l] = L_.k5.v[i][l] = L_.k6.v[i][l] = 0;
+      for (S& r : L_.r) r.v[i][l] = 0;
     }
     for (int i = 0; i < NE; ++i) L_.g.v[i][l] = 1;
   }
@@ -317,7 +333,7 @@ class Runner {
       L_.seg[l] = 0;
       L_.out_k[l] = 1;
       L_.final_emitted[l] = final_at_start_;
-      L_.steps[l] = L_.rhs_evals[l] = L_.failures[l] = L_.skipped[l] = 0;
+      L_.steps[l] = L_.rhs_evals[l] = L_.failures[l] = L_.skipped[l] = L_.dense_skipped[l] = 0;
       L_.dt[l] = 0;  // reset(): forget the previous run's step size
       for (int k = 0; k < N; ++k) L_.x.v[k][l] = x0[k];
       begin_segment(l, 0.0);
@@ -456,6 +472,7 @@ class Runner {
     o.rhs_evals = L_.rhs_evals[l];
     o.error_test_failures = L_.failures[l];
     o.scans_skipped = L_.skipped[l];
+    o.dense_skipped = L_.dense_skipped[l];
     return o;
   }
 
@@ -486,6 +503,11 @@ class Runner {
   }
 
   void step() {
+    if (p_.method == Method::dop853) step_dop853();
+    else step_dopri5();
+  }
+
+  void step_dopri5() {
     const V t = L_.t_new, room = L_.t_stop - t;
     const M last = mask(L_.dt >= room);
     const V h = sel(last, room, L_.dt);
@@ -550,9 +572,222 @@ class Runner {
       L_.k5.v[i] = sel(acc, k5.v[i], L_.k5.v[i]);
       L_.k6.v[i] = sel(acc, k6.v[i], L_.k6.v[i]);
     }
+    L_.h = sel(acc, h, L_.h);
     blend(acc, g7, L_.g);
     L_.dt = sel(act, dt_next, L_.dt);
+    for (int l = 0; l < W; ++l) L_.rhs_evals[l] += L_.active[l] ? 6 : 0;
+    const M ok = p_.scan_always ? M{} : screen(g0, t, h, radius_dopri5(h, L_.dx_old, k3, k4, k5, k6, k7));  // dx_old: this step's k1
+    settle(acc, fin, ok, g0, h, x5);
+  }
 
+
+  /// One DOP853 trial step on every lane (Dop853Method::attempt and RkStepper::step).
+  void step_dop853() {
+    using namespace dop853;
+    const V t = L_.t_new, room = L_.t_stop - t;
+    const M last = mask(L_.dt >= room);
+    const V h = sel(last, room, L_.dt);
+    S k[n_stages], x8;
+    k[0] = L_.dx;
+    stages<1, n_step_stages>(t, h, L_.x, k);
+    combine<n_step_stages>(L_.x, h, k, x8);
+    V n5{}, n3{};
+    M fin = ~M{};
+    for (int i = 0; i < N; ++i) {
+      V err5 = dop853::e5[0] * k[0].v[i], err3 = a[n_step_stages][0] * k[0].v[i];
+      terms<Row::e5, 0, 1, n_step_stages>(err5, k, i);
+      terms<Row::a, n_step_stages, 1, n_step_stages>(err3, k, i);
+      err3 -= bhh[0] * k[0].v[i] + bhh[1] * k[8].v[i] + bhh[2] * k[11].v[i];
+      const V sk = p_.atol + p_.rtol * vabs(L_.x.v[i]);
+      const V q5 = err5 / sk, q3 = err3 / sk;
+      n5 = vmax(n5, q5 * q5);
+      n3 = vmax(n3, q3 * q3);
+      fin &= is_finite(x8.v[i]);
+    }
+    const V en = sel(n5 > 0, vabs(h) * (n5 / vsqrt(n5 + 0.01 * n3)), V{});
+    fin &= is_finite(en) & is_finite(n5) & is_finite(n3);
+    M act{};
+    for (int l = 0; l < W; ++l) act[l] = L_.active[l] ? -1 : 0;
+    const M pass = fin & mask(en <= 1.0);  // the trials whose end point is evaluated
+    G g12;
+    eval(p_, vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
+    M kfin = ~M{};
+    for (int i = 0; i < N; ++i) kfin &= is_finite(k[n_step_stages].v[i]);
+    const M acc = pass & kfin & act;
+    fin &= ~pass | kfin;
+    // step-size rule of Dop853Method
+    const V grow = sel(en < 0.5, vmin(vmax(0.9 / root8(vmax(en, splat(1e-10))), splat(1.0)), splat(5.0)), splat(1.0));
+    const V shrink = sel(fin, h * vmin(vmax(0.9 / root8(en), splat(0.2)), splat(1.0)), 0.25 * h);
+    const V dt_next = sel(acc, vmax(L_.dt, h) * grow, shrink);
+    const G g0 = L_.g;
+    L_.t_old = sel(acc, t, L_.t_old);
+    L_.t_new = sel(acc, sel(last, L_.t_stop, t + h), L_.t_new);
+    L_.h = sel(acc, h, L_.h);
+    for (int i = 0; i < N; ++i) {
+      L_.x_old.v[i] = sel(acc, L_.x.v[i], L_.x_old.v[i]);
+      L_.dx_old.v[i] = sel(acc, k[0].v[i], L_.dx_old.v[i]);
+      L_.x.v[i] = sel(acc, x8.v[i], L_.x.v[i]);
+      L_.dx.v[i] = sel(acc, k[n_step_stages].v[i], L_.dx.v[i]);
+    }
+    blend(acc, g12, L_.g);
+    L_.dt = sel(act, dt_next, L_.dt);
+    for (int l = 0; l < W; ++l) L_.rhs_evals[l] += L_.active[l] ? 11 + (pass[l] ? 1 : 0) : 0;
+
+    // The dense output (three more stages) where an accepted lane needs it: an
+    // output time inside the step, an event sign change at its end, or interior
+    // scan points the screen cannot clear.
+    const M ok = p_.scan_always ? M{} : screen(g0, t, h, radius_dop853(g0, t, h, k));
+    M crossed_end{};
+    for (int i = 0; i < NE; ++i) crossed_end |= crosses(g0.v[i], L_.g.v[i]);
+    M need{};
+    for (int l = 0; l < W; ++l)
+      need[l] = acc[l] && (!ok[l] || crossed_end[l] || next_output(l) < L_.t_new[l]) ? -1 : 0;
+    if (any(need)) {
+      stages<n_step_stages + 1, n_stages>(t, h, L_.x_old, k);
+      for (int i = 0; i < N; ++i) {
+        const V r0 = x8.v[i] - L_.x_old.v[i];
+        V r[7] = {r0, h * k[0].v[i] - r0, 2 * r0 - h * (k[n_step_stages].v[i] + k[0].v[i]),
+                  d[0][0] * k[0].v[i], d[1][0] * k[0].v[i], d[2][0] * k[0].v[i], d[3][0] * k[0].v[i]};
+        terms<Row::d, 0, 1, n_stages>(r[3], k, i);
+        terms<Row::d, 1, 1, n_stages>(r[4], k, i);
+        terms<Row::d, 2, 1, n_stages>(r[5], k, i);
+        terms<Row::d, 3, 1, n_stages>(r[6], k, i);
+        for (int q = 3; q < 7; ++q) r[q] = h * r[q];
+        for (int q = 0; q < 7; ++q) L_.r[q].v[i] = sel(acc, r[q], L_.r[q].v[i]);
+      }
+    }
+    for (int l = 0; l < W; ++l) {
+      if (need[l]) L_.rhs_evals[l] += 3;
+      else if (acc[l]) ++L_.dense_skipped[l];
+    }
+    settle(acc, fin, ok, g0, h, x8);
+  }
+
+  // DOP853's linear combinations with the zero weights pruned at compile time.
+  enum class Row { a, e5, d };
+  static constexpr double weight(Row w, int row, int j) {
+    return w == Row::a ? dop853::a[row][j] : w == Row::e5 ? dop853::e5[j] : dop853::d[row][j];
+  }
+  /// acc += sum_{j in [J, E)} w[row][j] k_j (component i).
+  template <Row w, int row, int J, int E>
+  [[gnu::always_inline]] static void terms(V& acc, const S* k, int i) {
+    if constexpr (J < E) {
+      if constexpr (weight(w, row, J) != 0) acc += weight(w, row, J) * k[J].v[i];
+      terms<w, row, J + 1, E>(acc, k, i);
+    }
+  }
+  /// xs = x0 + h sum_{j < s} a[s][j] k_j.
+  template <int s>
+  [[gnu::always_inline]] static void combine(const S& x0, V h, const S* k, S& xs) {
+    for (int i = 0; i < N; ++i) {
+      V acc = dop853::a[s][0] * k[0].v[i];
+      terms<Row::a, s, 1, s>(acc, k, i);
+      xs.v[i] = x0.v[i] + h * acc;
+    }
+  }
+  /// Stages s in [s0, E) from x0: k_s = f(t + c_s h, x0 + h sum_{j < s} a[s][j] k_j).
+  template <int s0, int E>
+  [[gnu::always_inline]] void stages(V t, V h, const S& x0, S* k) const {
+    if constexpr (s0 < E) {
+      S xs;
+      combine<s0>(x0, h, k, xs);
+      eval(p_, vmin(t + dop853::c[s0] * h, L_.t_left), xs, k[s0], nullptr);
+      stages<s0 + 1, E>(t, h, x0, k);
+    }
+  }
+
+  static V root8(V e) { return vsqrt(vsqrt(vsqrt(e))); }  // e^(1/8), as Dop853Method
+
+  /// DOP853: a box around x_old holding the dense output at the interior scan
+  /// points theta_m = m / 4 before its three extra stages k_13..15 are
+  /// evaluated. u(theta) = x_old + p(theta) + h sum_{j >= 13} beta_j(theta) k_j,
+  /// p from the step's stages; each |k_j| is bounded over a box that holds its
+  /// stage point (fbound), the later stages' boxes growing by the earlier
+  /// bounds. Components 0-2 only: phi_o enters neither f nor the events.
+  Box radius_dop853(const G& g0, V t, V h, const S* k) const {
+    using namespace dop853;
+    constexpr int s13 = n_step_stages + 1;
+    const V ah = vabs(h);
+    Box b[3]{};  // the boxes of the dense stages' points
+    for (int i = 0; i < NB; ++i) {
+      V a13 = a[s13][0] * k[0].v[i], a14 = a[s13 + 1][0] * k[0].v[i], a15 = a[s13 + 2][0] * k[0].v[i];
+      terms<Row::a, s13, 1, s13>(a13, k, i);
+      terms<Row::a, s13 + 1, 1, s13>(a14, k, i);
+      terms<Row::a, s13 + 2, 1, s13>(a15, k, i);
+      b[0].r[i] = vabs(h * a13);
+      b[1].r[i] = vabs(h * a14);
+      b[2].r[i] = vabs(h * a15);
+    }
+    const Box K13 = fbound(g0, t, h, b[0]);
+    for (int i = 0; i < NB; ++i) b[1].r[i] += ah * __builtin_fabs(a[s13 + 1][s13]) * K13.r[i];
+    const Box K14 = fbound(g0, t, h, b[1]);
+    for (int i = 0; i < NB; ++i)
+      b[2].r[i] += ah * (__builtin_fabs(a[s13 + 2][s13]) * K13.r[i] + __builtin_fabs(a[s13 + 2][s13 + 1]) * K14.r[i]);
+    const Box K15 = fbound(g0, t, h, b[2]);
+    Box R{};
+    for (int i = 0; i < NB; ++i) {
+      // the dense output's coefficients without k_13..15
+      const V r0 = L_.x.v[i] - L_.x_old.v[i];
+      V r[7] = {r0, h * k[0].v[i] - r0, 2 * r0 - h * (k[n_step_stages].v[i] + k[0].v[i]),
+                d[0][0] * k[0].v[i], d[1][0] * k[0].v[i], d[2][0] * k[0].v[i], d[3][0] * k[0].v[i]};
+      terms<Row::d, 0, 1, s13>(r[3], k, i);
+      terms<Row::d, 1, 1, s13>(r[4], k, i);
+      terms<Row::d, 2, 1, s13>(r[5], k, i);
+      terms<Row::d, 3, 1, s13>(r[6], k, i);
+      for (int q = 3; q < 7; ++q) r[q] = h * r[q];
+      for (int m = 1; m <= n_scan; ++m) {
+        const double th = static_cast<double>(m) / (n_scan + 1), th1 = 1 - th, P = th * th * th1 * th1;
+        auto beta = [&](int j) { return __builtin_fabs(P * (d[0][j] + th * d[1][j] + th * th1 * d[2][j] + th * th * th1 * d[3][j])); };
+        const V u = th * (r[0] + th1 * (r[1] + th * (r[2] + th1 * (r[3] + th * (r[4] + th1 * (r[5] + th * r[6]))))));
+        R.r[i] = vmax(R.r[i], vabs(u) + ah * (beta(s13) * K13.r[i] + beta(s13 + 1) * K14.r[i] + beta(s13 + 2) * K15.r[i]));
+      }
+      R.r[i] = 1.01 * R.r[i];
+    }
+    return R;
+  }
+
+  /// Upper bounds on |f_i|, i < NB, over the box x_old +- R during the step [t, t + h]:
+  /// (33)-(39) term by term in interval magnitudes, from sin and cos at x_old
+  /// (|d sin|, |d cos|, |d sin(eps1 - eps2)| <= the angles' moves) and the
+  /// motion's range (within()); valid for both psi variants. Infinite where the
+  /// box reaches D = 0 or delta_hat = 0.
+  Box fbound(const G& g0, V t, V h, const Box& box) const {
+    const V* R = box.r;
+    const S& x = L_.x_old;
+    const V inf = splat(__builtin_inf()), R01 = R[0] + R[1];
+    const V c1 = vabs(g0.v[0]), c2 = vabs(g0.v[1]);
+    const V c1h = c1 + R[0], c2h = c2 + R[1], s1h = vabs(g0.s1) + R[0], s2h = vabs(g0.s2) + R[1];
+    const V c1l = vmax(c1 - R[0], V{}), c2l = vmax(c2 - R[1], V{});
+    const V D_lo = (p_.k_p1 >= 0 ? p_.k_p1 * c1l * c1l : p_.k_p1 * c1h * c1h) +
+                   (p_.k_p2 >= 0 ? p_.k_p2 * c2l * c2l : p_.k_p2 * c2h * c2h);
+    const V inv_D = sel(D_lo > 0, 1.0 / D_lo, inf);
+    const double kp1 = __builtin_fabs(p_.k_p1), kp2 = __builtin_fabs(p_.k_p2);
+    const V xi = (kp1 * s1h * c1h + kp2 * s2h * c2h) * inv_D;  // (35)
+    const Iv vo_r = within(g0.vo, h, p_.v_o), ph_r = within(g0.phid, h, p_.phi_dot);
+    const V vo = vmax(vabs(vo_r.lo), vabs(vo_r.hi)), phd = vmax(vabs(ph_r.lo), vabs(ph_r.hi));
+    const V dh_lo = x.v[2] - R[2];
+    const V vw = sel(dh_lo > 0, 0.5 * phd / dh_lo, inf);  // (17)
+    const V dc = vabs(g0.v[1] - g0.v[0]) + R01, sc = vabs(g0.v[1] + g0.v[0]) + R01;
+    const V ds = vabs(g0.s2 - g0.s1) + R01, ss = vabs(g0.s1 + g0.s2) + R01;
+    const V s12 = vabs(g0.s1 * g0.v[1] - g0.v[0] * g0.s2) + R01;  // |sin(eps1 - eps2)|
+    const V psi = dc * vo + sc * vw + xi * (ds * vo + ss * vw) +
+                  __builtin_fabs(p_.f_d * p_.k_p1 * p_.k_p2) * dc * s12 * inv_D;  // (34)
+    const V tc = vmin(t, L_.t_left);
+    const M on = p_.adapt_enabled ? mask(tc >= p_.t_on) & mask(tc < p_.t_off) : M{};
+    const double delta = __builtin_fabs(p_.delta);
+    const V e1 = vabs(x.v[0]) + R[0], e2 = vabs(x.v[1]) + R[1], eh = vabs(x.v[2] - p_.delta) + R[2];
+    const V free = phd + delta * psi;  // (18)
+    Box K{};
+    K.r[0] = sel(on, eh * psi + __builtin_fabs(p_.k_eps1) * e1, free);  // (39)
+    K.r[1] = sel(on, eh * psi + __builtin_fabs(p_.k_eps2) * e2, free);
+    K.r[2] = sel(on, __builtin_fabs(p_.k_delta) * (e1 + e2) * psi, V{});
+    return K;
+  }
+
+  /// After a trial step on every lane (acc: accepted, fin: finite, x_try its
+  /// end; ok: lanes the screen proved free of sign changes at the interior
+  /// points): the event scan of the accepted lanes, the failures of the others.
+  void settle(M acc, M fin, M ok, const G& g0, V h, const S& x_try) {
     // events at n_scan = 3 interior points of the accepted steps' interpolants,
     // and which lanes see a sign change anywhere along their step. The interior
     // points are skipped when screen() proves for every accepted lane that no
@@ -560,7 +795,7 @@ class Runner {
     G gs[n_scan + 1];
     gs[n_scan] = L_.g;
     M crossed{};
-    const bool skip = !p_.scan_always && !any(acc & ~screen(g0, t, h, L_.dx_old, k3, k4, k5, k6, k7));  // dx_old: this step's k1
+    const bool skip = !p_.scan_always && !any(acc & ~ok);
     if (skip) {
       for (int i = 0; i < NE; ++i) crossed |= crosses(g0.v[i], L_.g.v[i]);
     }
@@ -584,7 +819,6 @@ class Runner {
 
     for (int l = 0; l < W; ++l) {
       if (!L_.active[l]) continue;
-      L_.rhs_evals[l] += 6;
       if (acc[l]) {
         ++L_.steps[l];
         L_.skipped[l] += skip && !crossed[l];
@@ -600,7 +834,7 @@ class Runner {
       double xt[N], xr[N];
       const double reach = 100 * dt_min;
       for (int i = 0; i < N; ++i) {
-        xt[i] = x5.v[i][l];
+        xt[i] = x_try.v[i][l];
         xr[i] = L_.x.v[i][l] + reach * L_.dx.v[i][l];
       }
       if (crossed_within(l, h[l], xt, fired) || crossed_within(l, reach, xr, fired)) {
@@ -611,21 +845,26 @@ class Runner {
     }
   }
 
-  /// Lanes for which no event can change sign within the step [t, t + h] from
-  /// the state x_old with stages k (a sufficient condition, never a guess).
-  /// The dense output stays within x_old +- R, R_i = h sum_j W_j |k_ji| with
-  /// W_j >= max over [0, 1] of |w_j(theta)| (dense_weights); over that box,
-  /// interval bounds with |d sin|, |d cos| <= |d eps| and the motion's rate
-  /// over the step (within()) must keep cos eps1, cos eps2, delta_hat, f's numerator (D > 0 then)
-  /// and V_w - c* away from zero by a margin far above rounding.
-  M screen(const G& g0, V t, V h, const S& k1, const S& k3, const S& k4, const S& k5, const S& k6,
-           const S& k7) const {
+  /// Dormand-Prince 5(4): the dense output stays within x_old +- R,
+  /// R_i = h sum_j W_j |k_ji| with W_j >= max over [0, 1] of |w_j(theta)| (dense_weights).
+  static Box radius_dopri5(V h, const S& k1, const S& k3, const S& k4, const S& k5, const S& k6, const S& k7) {
     constexpr double w1 = 0.1169, w3 = 0.4727, w4 = 0.6511, w5 = 0.3224, w6 = 0.1310, w7 = 0.0717;
-    V R[N];
+    Box b;
     for (int i = 0; i < N; ++i)
-      R[i] = 1.01 * vabs(h) *
-             (w1 * vabs(k1.v[i]) + w3 * vabs(k3.v[i]) + w4 * vabs(k4.v[i]) + w5 * vabs(k5.v[i]) +
-              w6 * vabs(k6.v[i]) + w7 * vabs(k7.v[i]));
+      b.r[i] = 1.01 * vabs(h) *
+               (w1 * vabs(k1.v[i]) + w3 * vabs(k3.v[i]) + w4 * vabs(k4.v[i]) + w5 * vabs(k5.v[i]) +
+                w6 * vabs(k6.v[i]) + w7 * vabs(k7.v[i]));
+    return b;
+  }
+
+  /// Lanes for which no event can change sign at the step's interior scan
+  /// points, all within x_old +- R (a sufficient condition, never a guess):
+  /// over that box, interval bounds with |d sin|, |d cos| <= |d eps| and the
+  /// motion's rate over the step [t, t + h] (within()) must keep cos eps1,
+  /// cos eps2, delta_hat, f's numerator (D > 0 then) and V_w - c* away from
+  /// zero by a margin far above rounding.
+  M screen(const G& g0, V t, V h, const Box& box) const {
+    const V* R = box.r;
     const S& x = L_.x_old;
     const V tiny = splat(1e-12);
     M ok = mask(vabs(g0.v[0]) - R[0] > tiny) & mask(vabs(g0.v[1]) - R[1] > tiny) & mask(x.v[2] - R[2] > tiny);
@@ -727,7 +966,7 @@ class Runner {
     for (int i = 0; i < NE; ++i) g[i] = gv.v[i][0];
   }
 
-  /// Lane l's dense output at t (OdeintStepper::interpolate).
+  /// Lane l's dense output at t (RkStepper::interpolate).
   void interpolate(int l, double t, double* x) const {
     if (t >= L_.t_new[l]) {
       for (int i = 0; i < N; ++i) x[i] = L_.x.v[i][l];
@@ -735,6 +974,18 @@ class Runner {
     }
     if (t <= L_.t_old[l]) {
       for (int i = 0; i < N; ++i) x[i] = L_.x_old.v[i][l];
+      return;
+    }
+    if (p_.method == Method::dop853) {
+      const double th = (t - L_.t_old[l]) / L_.h[l], th1 = 1 - th;
+      for (int i = 0; i < N; ++i) {
+        const S* r = L_.r;
+        x[i] = L_.x_old.v[i][l] +
+               th * (r[0].v[i][l] +
+                     th1 * (r[1].v[i][l] +
+                            th * (r[2].v[i][l] +
+                                  th1 * (r[3].v[i][l] + th * (r[4].v[i][l] + th1 * (r[5].v[i][l] + th * r[6].v[i][l]))))));
+      }
       return;
     }
     const double h = L_.t_new[l] - L_.t_old[l];
@@ -747,6 +998,15 @@ class Runner {
 
   /// All lanes' dense output at times t in their last steps (interior points).
   void interpolate(V t, S& x) const {
+    if (p_.method == Method::dop853) {
+      const V th = sel(L_.h > 0, (t - L_.t_old) / L_.h, V{}), th1 = 1.0 - th;
+      const S* r = L_.r;
+      for (int i = 0; i < N; ++i)
+        x.v[i] = L_.x_old.v[i] +
+                 th * (r[0].v[i] + th1 * (r[1].v[i] + th * (r[2].v[i] + th1 * (r[3].v[i] + th * (r[4].v[i] +
+                                                                                      th1 * (r[5].v[i] + th * r[6].v[i]))))));
+      return;
+    }
     const V h = L_.t_new - L_.t_old;
     V w[7];
     dense_weights(sel(h > 0, (t - L_.t_old) / h, V{}), w);

@@ -9,10 +9,10 @@
 namespace comanip {
 
 /// The reduced loop of p with RoaModel's events (certified level c, <= 0 for
-/// none), run as run() would with opt. Empty when the lanes cannot run it: a
-/// custom motion signal (a std::function per lane), more breakpoints than the
-/// lanes hold, or a CPU without AVX2 and FMA.
-std::optional<batch::Problem> batch_problem(const ModelParams& p, const IntegratorOptions& opt, double level,
-                                            bool ideal_sensing);
+/// none), run as run() would with opt and backend b. Empty when the lanes cannot
+/// run it: backend cvode, a custom motion signal (a std::function per lane),
+/// more breakpoints than the lanes hold, or a CPU without AVX2 and FMA.
+std::optional<batch::Problem> batch_problem(const ModelParams& p, const IntegratorOptions& opt, Backend b,
+                                            double level, bool ideal_sensing);
 
 }  // namespace comanip

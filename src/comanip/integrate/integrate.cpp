@@ -22,12 +22,20 @@ void IntegratorOptions::validate() const {
     throw std::invalid_argument(fmt::format("integrator.dt_out = {} gives more than 1e8 output rows", dt_out));
 }
 
-const char* to_string(Backend b) { return b == Backend::cvode ? "cvode" : "odeint"; }
+const char* to_string(Backend b) {
+  switch (b) {
+    case Backend::cvode: return "cvode";
+    case Backend::odeint: return "odeint";
+    case Backend::dop853: return "dop853";
+  }
+  return "?";
+}
 
 Backend backend_from_string(const std::string& s) {
   if (s == "cvode") return Backend::cvode;
   if (s == "odeint") return Backend::odeint;
-  throw std::invalid_argument(fmt::format("integrator must be cvode or odeint, got '{}'", s));
+  if (s == "dop853") return Backend::dop853;
+  throw std::invalid_argument(fmt::format("integrator must be cvode, odeint or dop853, got '{}'", s));
 }
 
 const char* to_string(Status s) {

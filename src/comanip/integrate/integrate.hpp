@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "comanip/integrate/cvode.hpp"
+#include "comanip/integrate/dop853.hpp"
 #include "comanip/integrate/messages.hpp"
 #include "comanip/integrate/odeint.hpp"
 #include "comanip/integrate/options.hpp"
@@ -29,7 +30,7 @@ Status event_status(const std::array<bool, Model::n_events>& fired) {
   }
 }
 
-/// Runs model from (0, x0) with a reusable stepper (CvodeStepper or OdeintStepper).
+/// Runs model from (0, x0) with a reusable stepper (CvodeStepper, OdeintStepper, Dop853Stepper).
 template <class Model, class Stepper, class Observer>
 RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename Model::State& x0,
                           const IntegratorOptions& opt, Observer&& observe) {
@@ -102,6 +103,10 @@ RunResult<Model::dim> integrate(const Model& model, const typename Model::State&
   opt.validate();
   if (backend == Backend::cvode) {
     CvodeStepper<Model> s(opt);
+    return run(model, s, x0, opt, observe);
+  }
+  if (backend == Backend::dop853) {
+    Dop853Stepper<Model> s(opt);
     return run(model, s, x0, opt, observe);
   }
   OdeintStepper<Model> s(opt);

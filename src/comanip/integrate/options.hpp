@@ -4,7 +4,8 @@
 
 namespace comanip {
 
-enum class Backend { cvode, odeint };
+/// CVODE (Adams or BDF), Boost.Odeint's Dormand-Prince 5(4), or DOP853 (8th order).
+enum class Backend { cvode, odeint, dop853 };
 
 struct IntegratorOptions {
   double rtol = 1e-8;         ///< relative tolerance

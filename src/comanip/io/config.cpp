@@ -82,7 +82,7 @@ std::vector<ConfigKey> make_keys() {
   k.push_back({"run.model", "", "reduced | full | compliant", Type::text,
                [](Config& c, const ConfigValue& v) { c.model = model_from_string(v.text); },
                [](const Config& c) { return std::string(to_string(c.model)); }});
-  k.push_back({"run.integrator", "", "cvode | odeint", Type::text,
+  k.push_back({"run.integrator", "", "cvode | odeint | dop853", Type::text,
                [](Config& c, const ConfigValue& v) { c.backend = backend_from_string(v.text); },
                [](const Config& c) { return std::string(to_string(c.backend)); }});
   k.push_back(number_key("plant.d", "m", "true grasp distance d", REF(params.plant.d)));

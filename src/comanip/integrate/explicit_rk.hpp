@@ -1,0 +1,238 @@
+#pragma once
+// The step driver of the explicit Runge-Kutta backends (odeint.hpp: Boost.Odeint's
+// Dormand-Prince 5(4); dop853.hpp: DOP853), one algorithm for both:
+//   - the error test is max_i |err_i| / (atol + rtol |x_i|) <= 1 (x at the step's
+//     start) with the method's error estimate; the step size then grows by
+//     Method::grow(e) or shrinks by Method::shrink(e), and by 1/4 after a
+//     non-finite trial;
+//   - outputs and event roots are interpolated within the last accepted step by
+//     the method's dense output;
+//   - an event is a sign change of g between the ends of an accepted step or
+//     between n_scan = 3 interior points of its interpolant (a trajectory that
+//     grazes a root within one long step), located by the Illinois method on
+//     the interpolant;
+//   - at a finite-time blow-up (delta_hat -> 0 with an unbounded rate) no step
+//     across the root is ever accepted: the step shrinks until it underflows.
+//     If the smallest rejected trial step ends across an event's root, or the
+//     tangent x + h f(t, x) does within h = 100 smallest steps (1e-12 t), the
+//     root lies within the solver's time resolution of the current point: it is
+//     reported as that event at the current time, not as a solver failure.
+//
+// A Method has
+//   RkAttempt attempt(f, t, x, dx, h, x_new, dx_new, opt)  // one trial step from (t, x), dx = f(t, x);
+//                                                          // dx_new = f(t + h, x_new) if it may be accepted
+//   double grow(double e), shrink(double e)                // step-size factors after an accepted / rejected trial
+//   void interpolate(f, t, t_old, x_old, dx_old, t_new, x_new, dx_new, x)  // within the last accepted step
+// with f(t, x, dx) the counted right-hand side.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "comanip/integrate/illinois.hpp"
+#include "comanip/integrate/messages.hpp"
+#include "comanip/integrate/options.hpp"
+#include "comanip/integrate/stepper.hpp"
+
+namespace comanip {
+
+/// A trial step's scaled error (<= 1: acceptable) and whether everything it computed is finite.
+struct RkAttempt {
+  double error;
+  bool finite;
+};
+
+template <class Model, class Method>
+class RkStepper {
+ public:
+  using State = typename Model::State;
+
+  explicit RkStepper(const IntegratorOptions& opt) : opt_(opt) {}
+
+  /// A new run begins: forget the previous run's step size.
+  void reset() { dt_ = 0; }
+
+  /// (Re)starts at (t0, x) for a segment that must not step past t_stop; the
+  /// right-hand side is evaluated at min(t, t_stop - 1 ulp) (left limit at a breakpoint).
+  void start(const Model& m, double t0, const State& x, double t_stop) {
+    model_ = &m;
+    t_stop_ = t_stop;
+    t_left_ = std::nextafter(t_stop, t0);
+    t_old_ = t_new_ = t0;
+    x_old_ = x_new_ = x;
+    stats_ = Stats{};
+    call(x_new_, dx_new_, t0);
+    dx_old_ = dx_new_;
+    events_at(t0, x_new_, g_new_);
+    if (dt_ <= 0) dt_ = std::min(1e-4, t_stop - t0);
+    dt_ = std::min(dt_, t_stop - t0);
+  }
+
+  Advance<Model> advance(double t_target, long steps_left, State& x, double& t) {
+    Advance<Model> a;
+    while (t_new_ < t_target) {
+      if (steps_left-- <= 0) return fail(a, Status::step_limit, message::step_limit(opt_.max_steps), x, t);
+      switch (step()) {
+        case StepResult::accepted: break;
+        case StepResult::non_finite: return fail(a, Status::non_finite, message::non_finite, x, t);
+        case StepResult::underflow:
+          return fail(a, Status::solver_failure, message::step_underflow(dt_), x, t);
+        case StepResult::event_underflow:
+          t = t_new_;
+          x = x_new_;
+          a.fired = trial_crossed_;
+          a.kind = Advance<Model>::event;
+          return a;
+      }
+      // Sign changes of g across the step, checked at n_scan interior points of
+      // the interpolant too, so that a shallow dip through a root within one
+      // long step (a grazing trajectory) is not missed.
+      double ta = t_old_;
+      std::array<double, Model::n_events> ga = g_new_, gb{};
+      events_at(t_new_, x_new_, g_new_);
+      double t_root = std::numeric_limits<double>::infinity();
+      for (int k = 1; k <= n_scan + 1; ++k) {
+        const double tb = k == n_scan + 1 ? t_new_ : t_old_ + (t_new_ - t_old_) * k / (n_scan + 1);
+        if (k == n_scan + 1) gb = g_new_;
+        else g_all_at(tb, gb);
+        for (int i = 0; i < Model::n_events; ++i) {
+          if (crosses(ga[i], gb[i]))
+            t_root = std::min(t_root, locate(i, ta, tb, ga[i], gb[i]));
+        }
+        if (std::isfinite(t_root)) break;
+        ta = tb;
+        ga = gb;
+      }
+      if (std::isfinite(t_root)) {
+        t = t_root;
+        interpolate(t, x);
+        std::array<double, Model::n_events> g{};
+        events_at(t, x, g);
+        const double tol = 1e-9;
+        for (int i = 0; i < Model::n_events; ++i)
+          a.fired[i] = crosses(ga[i], g[i]) || (ga[i] != 0 && std::abs(g[i]) <= tol);
+        a.kind = Advance<Model>::event;
+        return a;
+      }
+    }
+    t = t_target;
+    interpolate(t, x);
+    return a;
+  }
+
+  Stats stats() const { return stats_; }
+
+ private:
+  void call(const State& x, State& dx, double t) {
+    model_->rhs(std::min(t, t_left_), x, dx);
+    ++stats_.rhs_evals;
+  }
+
+  void events_at(double t, const State& x, std::array<double, Model::n_events>& g) const {
+    model_->events(std::min(t, t_left_), x, g);
+  }
+
+  enum class StepResult { accepted, non_finite, underflow, event_underflow };
+
+  /// One accepted step from t_new_, never past t_stop_; on failure the last
+  /// accepted state stays in x_new_.
+  StepResult step() {
+    for (;;) {
+      const double room = t_stop_ - t_new_;
+      const bool last = dt_ >= room;
+      const double dt = last ? room : dt_;
+      State x_try, dx_try;
+      const RkAttempt a = method_.attempt(sys(), t_new_, x_new_, dx_new_, dt, x_try, dx_try, opt_);
+      if (a.finite && a.error <= 1.0) {
+        ++stats_.steps;
+        x_old_ = x_new_;
+        dx_old_ = dx_new_;
+        t_old_ = t_new_;
+        x_new_ = x_try;
+        dx_new_ = dx_try;
+        t_new_ = last ? t_stop_ : t_old_ + dt;
+        dt_ = std::max(dt_, dt) * method_.grow(a.error);  // a short last step does not shrink the next segment's
+        return StepResult::accepted;
+      }
+      ++stats_.error_test_failures;
+      dt_ = a.finite ? dt * method_.shrink(a.error) : 0.25 * dt;
+      const double dt_min = 1e-14 * std::max(1.0, std::abs(t_new_));
+      if (!(dt_ > dt_min)) {
+        const double reach = 100 * dt_min;  // the tangent's reach: 100 of the smallest steps
+        if (crossed_within(dt, x_try) || crossed_within(reach, x_new_ + reach * dx_new_))
+          return StepResult::event_underflow;
+        return a.finite ? StepResult::underflow : StepResult::non_finite;
+      }
+    }
+  }
+
+  /// The right-hand side as the method calls it (counted, left limit at t_stop_).
+  auto sys() {
+    return [this](double t, const State& x, State& dx) { call(x, dx, t); };
+  }
+
+  /// g went from ga (nonzero) to gb across or onto its root.
+  static bool crosses(double ga, double gb) { return ga != 0 && (gb == 0 || std::signbit(ga) != std::signbit(gb)); }
+
+  /// Does the state x_end at t_new_ + dt lie across an event's root from x_new_?
+  /// Sets trial_crossed_ to the events that do.
+  bool crossed_within(double dt, const State& x_end) {
+    if (!x_end.allFinite()) return false;
+    std::array<double, Model::n_events> g{};
+    events_at(t_new_ + dt, x_end, g);
+    bool any = false;
+    for (int i = 0; i < Model::n_events; ++i) {
+      trial_crossed_[i] = std::isfinite(g[i]) && crosses(g_new_[i], g[i]);
+      any = any || trial_crossed_[i];
+    }
+    return any;
+  }
+
+  void interpolate(double t, State& x) {
+    if (t >= t_new_) {
+      x = x_new_;
+    } else if (t <= t_old_) {
+      x = x_old_;
+    } else {
+      method_.interpolate(sys(), t, t_old_, x_old_, dx_old_, t_new_, x_new_, dx_new_, x);
+    }
+  }
+
+  void g_all_at(double t, std::array<double, Model::n_events>& g) {
+    State x;
+    interpolate(t, x);
+    events_at(t, x, g);
+  }
+
+  /// Root of event i in (a, b], where g_i(a) = ga and g_i(b) = gb differ in sign,
+  /// by the Illinois method on the interpolant.
+  double locate(int i, double a, double b, double ga, double gb) {
+    return illinois(a, b, ga, gb, [&](double c) {
+      std::array<double, Model::n_events> g{};
+      g_all_at(c, g);
+      return g[static_cast<std::size_t>(i)];
+    });
+  }
+
+  Advance<Model> fail(Advance<Model>& a, Status s, std::string msg, State& x, double& t) {
+    a.kind = Advance<Model>::failed;
+    a.status = s;
+    a.message = std::move(msg);
+    x = x_new_;
+    t = t_new_;
+    return a;
+  }
+
+  static constexpr int n_scan = 3;  ///< interior points per step where the events are checked
+  IntegratorOptions opt_;
+  Method method_;
+  const Model* model_ = nullptr;
+  double t_stop_ = 0, t_left_ = 0, t_old_ = 0, t_new_ = 0, dt_ = 0;
+  State x_old_, x_new_, dx_old_, dx_new_;
+  std::array<double, Model::n_events> g_new_{};
+  std::array<bool, Model::n_events> trial_crossed_{};  ///< events whose root the last rejected trial step crossed
+  Stats stats_;
+};
+
+}  // namespace comanip
