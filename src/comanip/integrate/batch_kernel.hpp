@@ -259,6 +259,11 @@ Iv mul(const Iv& a, const Iv& b) {
   return {vmin(vmin(p, q), vmin(r, s)), vmax(vmax(p, q), vmax(r, s))};
 }
 
+template <int v>
+struct Int {
+  static constexpr int value = v;
+};
+
 /// Half-widths of a box around a state (per lane and component; the event screen).
 struct Box {
   V r[N];
@@ -664,9 +669,19 @@ class Runner {
   }
 
   // DOP853's linear combinations with the zero weights pruned at compile time.
-  enum class Row { a, e5, d };
+  enum class Row { a, e5, d, u };
   static constexpr double weight(Row w, int row, int j) {
-    return w == Row::a ? dop853::a[row][j] : w == Row::e5 ? dop853::e5[j] : dop853::d[row][j];
+    return w == Row::a ? dop853::a[row][j] : w == Row::e5 ? dop853::e5[j] : w == Row::d ? dop853::d[row][j] : dense_weight(row, j);
+  }
+  /// The dense output as weights on the stages: u(theta_m) - x_old = h sum_j W_j k_j
+  /// at the scan point theta_m = m / (n_scan + 1) (dop853_tableau.hpp's form expanded).
+  static constexpr double dense_weight(int m, int j) {
+    const double th = static_cast<double>(m) / (n_scan + 1), th1 = 1 - th;
+    const double P1 = th * th1, P2 = P1 * th, P3 = P2 * th1, P4 = P3 * th, P5 = P4 * th1, P6 = P5 * th;
+    double w = j < dop853::n_step_stages ? (th - P1 + 2 * P2) * dop853::a[dop853::n_step_stages][j] : 0.0;  // r0, r1, r2's b
+    if (j == 0) w += P1 - P2;                        // r1, r2's f_old
+    if (j == dop853::n_step_stages) w -= P2;         // r2's f_new
+    return w + P3 * dop853::d[0][j] + P4 * dop853::d[1][j] + P5 * dop853::d[2][j] + P6 * dop853::d[3][j];
   }
   /// acc += sum_{j in [J, E)} w[row][j] k_j (component i).
   template <Row w, int row, int J, int E>
@@ -725,22 +740,16 @@ class Runner {
       b[2].r[i] += ah * (__builtin_fabs(a[s13 + 2][s13]) * K13.r[i] + __builtin_fabs(a[s13 + 2][s13 + 1]) * K14.r[i]);
     const Box K15 = fbound(g0, t, h, b[2]);
     Box R{};
+    auto point = [&](auto m_const, int i) {  // |u(theta_m) - x_old| bounded, component i
+      constexpr int m = decltype(m_const)::value;
+      V u = dense_weight(m, 0) * k[0].v[i];
+      terms<Row::u, m, 1, s13>(u, k, i);
+      constexpr double w13 = __builtin_fabs(dense_weight(m, s13)), w14 = __builtin_fabs(dense_weight(m, s13 + 1)),
+                       w15 = __builtin_fabs(dense_weight(m, s13 + 2));
+      return vabs(h * u) + ah * (w13 * K13.r[i] + w14 * K14.r[i] + w15 * K15.r[i]);
+    };
     for (int i = 0; i < NB; ++i) {
-      // the dense output's coefficients without k_13..15
-      const V r0 = L_.x.v[i] - L_.x_old.v[i];
-      V r[7] = {r0, h * k[0].v[i] - r0, 2 * r0 - h * (k[n_step_stages].v[i] + k[0].v[i]),
-                d[0][0] * k[0].v[i], d[1][0] * k[0].v[i], d[2][0] * k[0].v[i], d[3][0] * k[0].v[i]};
-      terms<Row::d, 0, 1, s13>(r[3], k, i);
-      terms<Row::d, 1, 1, s13>(r[4], k, i);
-      terms<Row::d, 2, 1, s13>(r[5], k, i);
-      terms<Row::d, 3, 1, s13>(r[6], k, i);
-      for (int q = 3; q < 7; ++q) r[q] = h * r[q];
-      for (int m = 1; m <= n_scan; ++m) {
-        const double th = static_cast<double>(m) / (n_scan + 1), th1 = 1 - th, P = th * th * th1 * th1;
-        auto beta = [&](int j) { return __builtin_fabs(P * (d[0][j] + th * d[1][j] + th * th1 * d[2][j] + th * th * th1 * d[3][j])); };
-        const V u = th * (r[0] + th1 * (r[1] + th * (r[2] + th1 * (r[3] + th * (r[4] + th1 * (r[5] + th * r[6]))))));
-        R.r[i] = vmax(R.r[i], vabs(u) + ah * (beta(s13) * K13.r[i] + beta(s13 + 1) * K14.r[i] + beta(s13 + 2) * K15.r[i]));
-      }
+      R.r[i] = vmax(point(Int<1>{}, i), vmax(point(Int<2>{}, i), point(Int<3>{}, i)));
       R.r[i] = 1.01 * R.r[i];
     }
     return R;
