@@ -148,14 +148,41 @@ struct G {
   }
 }
 
+/// The angles at a step's start and their sines and cosines: within the step
+/// the stages' sin and cos follow from them (near_sincos).
+struct Ref {
+  V e1, e2, c1, s1, c2, s2;
+};
+
+/// sin and cos of x = a + d from those of a when every lane has |d| <= 1/16:
+/// sin a + (sin a (cos d - 1) + cos a sin d) and cos a + (cos a (cos d - 1) -
+/// sin a sin d), with Taylor polynomials of sin d to d^9 and cos d - 1 to d^8
+/// (truncation < 4e-19); within 2 ulp of 1 of libm when sin a and cos a are
+/// within 1 (tests/integrate/batch_test.cpp). Otherwise vsincos(x).
+[[gnu::always_inline]] inline void near_sincos(V x, V a, V sa, V ca, V& s, V& c) {
+  const V d = x - a;
+  if (any(mask(vabs(d) > 0.0625))) return vsincos(x, s, c);
+  const V d2 = d * d;
+  const V sd = d + d * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880))));
+  const V cd1 = d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
+  s = sa + (sa * cd1 + ca * sd);
+  c = ca + (ca * cd1 - sa * sd);
+}
+
 /// Right-hand side at (t, x) (t already the left limit at a segment's end) and,
-/// if g is given, the events there: one sin and cos per angle for both.
-[[gnu::always_inline]] inline void eval(const Problem& p, V t, const S& x, S& dx, G* g) {
+/// if g is given, the events there: one sin and cos per angle for both, from
+/// those at the step's start if ref is given (near_sincos).
+[[gnu::always_inline]] inline void eval(const Problem& p, V t, const S& x, S& dx, G* g, const Ref* ref = nullptr) {
   const V phid = signal(p.phi_dot, t), vo = signal(p.v_o, t);
   const V vw = 0.5 * phid / x.v[2];  // (17), (32)
   V c1, s1, c2, s2;
-  vsincos(x.v[0], s1, c1);
-  vsincos(x.v[1], s2, c2);
+  if (ref) {
+    near_sincos(x.v[0], ref->e1, ref->s1, ref->c1, s1, c1);
+    near_sincos(x.v[1], ref->e2, ref->s2, ref->c2, s2, c2);
+  } else {
+    vsincos(x.v[0], s1, c1);
+    vsincos(x.v[1], s2, c2);
+  }
   const V D = p.k_p1 * c1 * c1 + p.k_p2 * c2 * c2;
   const V inv_D = 1.0 / D;
   const V xi = (p.k_p1 * s1 * c1 + p.k_p2 * s2 * c2) * inv_D;  // (35)
@@ -498,14 +525,17 @@ class Runner {
   // -- one step on every lane
 
   /// One stage: xs = x0 + h sum_j a_j k_j, out = f(t, xs) (and the events there if g).
-  void stage(V t, const S& x0, V h, const S* k[], const double* a, int n, S& xs, S& out, G* g = nullptr) {
+  void stage(V t, const S& x0, V h, const S* k[], const double* a, int n, S& xs, S& out, const Ref* ref, G* g = nullptr) {
     for (int i = 0; i < N; ++i) {
       V acc = a[0] * k[0]->v[i];
       for (int j = 1; j < n; ++j) acc += a[j] * k[j]->v[i];
       xs.v[i] = x0.v[i] + h * acc;
     }
-    eval(p_, vmin(t, L_.t_left), xs, out, g);
+    eval(p_, vmin(t, L_.t_left), xs, out, g, ref);
   }
+
+  /// The trigonometric reference of the lanes' current points (their events hold the cosines).
+  Ref reference() const { return {L_.x.v[0], L_.x.v[1], L_.g.v[0], L_.g.s1, L_.g.v[1], L_.g.s2}; }
 
   void step() {
     if (p_.method == Method::dop853) step_dop853();
@@ -517,37 +547,38 @@ class Runner {
     const M last = mask(L_.dt >= room);
     const V h = sel(last, room, L_.dt);
     const S& k1 = L_.dx;
+    const Ref ref = reference();
     S xs, x5, k2, k3, k4, k5, k6, k7;
     G g7;
     {
       const S* k[] = {&k1};
       const double a[] = {a21};
-      stage(t + c2 * h, L_.x, h, k, a, 1, xs, k2);
+      stage(t + c2 * h, L_.x, h, k, a, 1, xs, k2, &ref);
     }
     {
       const S* k[] = {&k1, &k2};
       const double a[] = {a31, a32};
-      stage(t + c3 * h, L_.x, h, k, a, 2, xs, k3);
+      stage(t + c3 * h, L_.x, h, k, a, 2, xs, k3, &ref);
     }
     {
       const S* k[] = {&k1, &k2, &k3};
       const double a[] = {a41, a42, a43};
-      stage(t + c4 * h, L_.x, h, k, a, 3, xs, k4);
+      stage(t + c4 * h, L_.x, h, k, a, 3, xs, k4, &ref);
     }
     {
       const S* k[] = {&k1, &k2, &k3, &k4};
       const double a[] = {a51, a52, a53, a54};
-      stage(t + c5 * h, L_.x, h, k, a, 4, xs, k5);
+      stage(t + c5 * h, L_.x, h, k, a, 4, xs, k5, &ref);
     }
     {
       const S* k[] = {&k1, &k2, &k3, &k4, &k5};
       const double a[] = {a61, a62, a63, a64, a65};
-      stage(t + h, L_.x, h, k, a, 5, xs, k6);
+      stage(t + h, L_.x, h, k, a, 5, xs, k6, &ref);
     }
     {
       const S* k[] = {&k1, &k2, &k3, &k4, &k5, &k6};
       const double a[] = {b1, 0.0, b3, b4, b5, b6};
-      stage(t + h, L_.x, h, k, a, 6, x5, k7, &g7);  // FSAL: k7 = f(t + h, x5), with the events there
+      stage(t + h, L_.x, h, k, a, 6, x5, k7, nullptr, &g7);  // FSAL: k7 = f(t + h, x5), with the events there
     }
     V en{};
     M fin = ~M{};
@@ -594,7 +625,8 @@ class Runner {
     const V h = sel(last, room, L_.dt);
     S k[n_stages], x8;
     k[0] = L_.dx;
-    stages<1, n_step_stages>(t, h, L_.x, k);
+    const Ref ref = reference();
+    stages<1, n_step_stages>(t, h, L_.x, k, ref);
     combine<n_step_stages>(L_.x, h, k, x8);
     V n5{}, n3{};
     M fin = ~M{};
@@ -648,7 +680,7 @@ class Runner {
     for (int l = 0; l < W; ++l)
       need[l] = acc[l] && (!ok[l] || crossed_end[l] || next_output(l) < L_.t_new[l]) ? -1 : 0;
     if (any(need)) {
-      stages<n_step_stages + 1, n_stages>(t, h, L_.x_old, k);
+      stages<n_step_stages + 1, n_stages>(t, h, L_.x_old, k, ref);
       for (int i = 0; i < N; ++i) {
         const V r0 = x8.v[i] - L_.x_old.v[i];
         V r[7] = {r0, h * k[0].v[i] - r0, 2 * r0 - h * (k[n_step_stages].v[i] + k[0].v[i]),
@@ -702,12 +734,12 @@ class Runner {
   }
   /// Stages s in [s0, E) from x0: k_s = f(t + c_s h, x0 + h sum_{j < s} a[s][j] k_j).
   template <int s0, int E>
-  [[gnu::always_inline]] void stages(V t, V h, const S& x0, S* k) const {
+  [[gnu::always_inline]] void stages(V t, V h, const S& x0, S* k, const Ref& ref) const {
     if constexpr (s0 < E) {
       S xs;
       combine<s0>(x0, h, k, xs);
-      eval(p_, vmin(t + dop853::c[s0] * h, L_.t_left), xs, k[s0], nullptr);
-      stages<s0 + 1, E>(t, h, x0, k);
+      eval(p_, vmin(t + dop853::c[s0] * h, L_.t_left), xs, k[s0], nullptr, &ref);
+      stages<s0 + 1, E>(t, h, x0, k, ref);
     }
   }
 
