@@ -61,6 +61,31 @@ TEST(LaneTrig, SinCosAgreeWithLibm) {
   }
 }
 
+// The stages' sin and cos from those at the step's start (near_sincos): the
+// same bound, for increments up to the 1/16 where the lanes switch to the full
+// reduction, and beyond it (the full reduction itself).
+TEST(LaneTrig, NearSinCosAgreeWithLibm) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> angle(-3.0, 3.0), step(-0.0625, 0.0625);
+  for (double spread : {1.0, 1e-3, 1e-8, 3.0}) {
+    std::vector<double> a, x;
+    for (int i = 0; i < 20000; ++i) {
+      a.push_back(angle(rng));
+      x.push_back(a.back() + spread * step(rng));
+    }
+    for (batch::Kernel k : kernels()) {
+      std::vector<double> s(x.size()), c(x.size());
+      batch::sincos_near(a.data(), x.data(), s.data(), c.data(), static_cast<long>(x.size()), k);
+      double worst = 0;
+      for (std::size_t i = 0; i < x.size(); ++i)
+        worst = std::max({worst, std::abs(s[i] - std::sin(x[i])), std::abs(c[i] - std::cos(x[i]))});
+      EXPECT_LE(worst, 2.3e-16) << batch::kernel_name(k) << " increments up to " << spread / 16;
+      std::printf("%s: increments up to %g: worst |error| %.3g\n", batch::kernel_name(k), spread / 16, worst);
+    }
+  }
+}
+
 // The lanes' right-hand side is (33)-(39) as ReducedModel::rhs computes it, for
 // both (34) variants, with the adaptive law on and off (t_off), and a step in v_o^d.
 TEST(Lanes, RightHandSideIsTheReducedModel) {

@@ -81,6 +81,11 @@ void sincos(const double* x, double* s, double* c, long n, Kernel k) {
   else avx2::sincos(x, s, c, n);
 }
 
+void sincos_near(const double* a, const double* x, double* s, double* c, long n, Kernel k) {
+  if (runnable(k) == Kernel::avx512) avx512::sincos_near(a, x, s, c, n);
+  else avx2::sincos_near(a, x, s, c, n);
+}
+
 }  // namespace batch
 
 namespace {

@@ -104,6 +104,8 @@ void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe ob
 
 /// Kernel k's sin and cos of x[0..n) (for their test).
 void sincos(const double* x, double* s, double* c, long n, Kernel k = Kernel::best);
+/// The same as the stages compute them, from the kernel's sin and cos of a[i] (for their test).
+void sincos_near(const double* a, const double* x, double* s, double* c, long n, Kernel k = Kernel::best);
 
 /// Kernel k's right-hand side at n points (t[i], x[4 i .. 4 i + 3]) into dx[4 i ..]
 /// (for its test and bench/ensemble_bench's arithmetic limit).
@@ -112,11 +114,13 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n,
 namespace avx2 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
+void sincos_near(const double* a, const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 }  // namespace avx2
 namespace avx512 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
+void sincos_near(const double* a, const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 }  // namespace avx512
 

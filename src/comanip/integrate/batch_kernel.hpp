@@ -157,8 +157,8 @@ struct Ref {
 /// sin and cos of x = a + d from those of a when every lane has |d| <= 1/16:
 /// sin a + (sin a (cos d - 1) + cos a sin d) and cos a + (cos a (cos d - 1) -
 /// sin a sin d), with Taylor polynomials of sin d to d^9 and cos d - 1 to d^8
-/// (truncation < 4e-19); within 2 ulp of 1 of libm when sin a and cos a are
-/// within 1 (tests/integrate/batch_test.cpp). Otherwise vsincos(x).
+/// (truncation < 4e-19); within 2.3e-16 of libm (LaneTrig.NearSinCosAgreeWithLibm).
+/// Otherwise vsincos(x).
 [[gnu::always_inline]] inline void near_sincos(V x, V a, V sa, V ca, V& s, V& c) {
   const V d = x - a;
   if (any(mask(vabs(d) > 0.0625))) return vsincos(x, s, c);
@@ -1095,6 +1095,22 @@ void sincos(const double* x, double* s, double* c, long n) {
   }
 }
 
+void sincos_near(const double* a, const double* x, double* s, double* c, long n) {
+  for (long i = 0; i < n; i += W) {
+    V av{}, xv{}, sa, ca, sv, cv;
+    for (int l = 0; l < W && i + l < n; ++l) {
+      av[l] = a[i + l];
+      xv[l] = x[i + l];
+    }
+    vsincos(av, sa, ca);
+    near_sincos(xv, av, sa, ca, sv, cv);
+    for (int l = 0; l < W && i + l < n; ++l) {
+      s[i + l] = sv[l];
+      c[i + l] = cv[l];
+    }
+  }
+}
+
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n) {
   for (long i = 0; i < n; i += W) {
     const int m = n - i < W ? static_cast<int>(n - i) : W;
@@ -1118,6 +1134,7 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n)
 namespace comanip::batch::COMANIP_LANE_NS {
 void integrate(const Problem&, void*, Next, Observe, Done) {}
 void sincos(const double*, double*, double*, long) {}
+void sincos_near(const double*, const double*, double*, double*, long) {}
 void rhs(const Problem&, const double*, const double*, double*, long) {}
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
