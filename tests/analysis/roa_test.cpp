@@ -258,11 +258,13 @@ TEST(Sweep, FastPathClassifiesAsTheReference) {
 // times and the peaks agree to what rounding amplified over a 60 s run allows
 // (1e-6 relative; measured 1.2e-11). Also: the lanes' rows do not depend on
 // the thread count.
-TEST(Sweep, LanesClassifyAsTheScalarBackend) {
+class SweepLanes : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(SweepLanes, ClassifyAsTheScalarBackend) {
   Config c = scenario("fig8");
   c.integrator.horizon = 60;
   RoaSpec spec = study_box();
-  spec.backend = Backend::odeint;
+  spec.backend = GetParam();
   spec.lanes = false;
   const auto scalar = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
   spec.lanes = true;
@@ -300,6 +302,9 @@ TEST(Sweep, LanesClassifyAsTheScalarBackend) {
     EXPECT_EQ(one[i].reason, two[i].reason) << i;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Methods, SweepLanes, ::testing::Values(Backend::odeint, Backend::dop853),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
 
 // A graze: from this start (k_delta = 1) f touches 0 at t = 1.59413 s (both
 // backends at rtol 1e-12 agree) in a dip shallower than odeint's steps at

@@ -312,6 +312,31 @@ TEST_P(LaneMethod, TheEventScreenChangesNothing) {
   }
 }
 
+// Lanes never mix: each start's run is bit for bit the same whichever lane it
+// runs in and whatever runs beside it (here: 512 starts over the
+// region-of-attraction box, forwards and in reverse order).
+TEST_P(LaneMethod, ARunDoesNotDependOnItsNeighbours) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  Config c = scenario("fig8");
+  auto prob = batch_problem(c.params, c.integrator, GetParam(), 0.04, false);
+  ASSERT_TRUE(prob);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> e(-1.4, 1.4), d(0.1, 2.0);
+  std::vector<double> x0, rev;
+  for (int i = 0; i < 512; ++i) x0.insert(x0.end(), {e(rng), e(rng), 1 / d(rng), 0.0});
+  for (int i = 511; i >= 0; --i) rev.insert(rev.end(), x0.begin() + 4 * i, x0.begin() + 4 * i + 4);
+  for (batch::Kernel k : kernels()) {
+    const Runs a = run_lanes(*prob, x0, k), b = run_lanes(*prob, rev, k);
+    for (std::size_t i = 0; i < a.out.size(); ++i) {
+      const batch::Outcome &p = a.out[i], &q = b.out[a.out.size() - 1 - i];
+      EXPECT_EQ(p.end, q.end) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(p.t_end, q.t_end) << batch::kernel_name(k) << " start " << i;
+      EXPECT_EQ(p.steps, q.steps) << batch::kernel_name(k) << " start " << i;
+      for (int j = 0; j < 4; ++j) EXPECT_EQ(p.x_end[j], q.x_end[j]) << batch::kernel_name(k) << " start " << i;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Methods, LaneMethod, ::testing::ValuesIn(kLaneMethods),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 

@@ -161,12 +161,18 @@ struct Ref {
 /// Otherwise vsincos(x).
 [[gnu::always_inline]] inline void near_sincos(V x, V a, V sa, V ca, V& s, V& c) {
   const V d = x - a;
-  if (any(mask(vabs(d) > 0.0625))) return vsincos(x, s, c);
   const V d2 = d * d;
   const V sd = d + d * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880))));
   const V cd1 = d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
   s = sa + (sa * cd1 + ca * sd);
   c = ca + (ca * cd1 - sa * sd);
+  const M far = ~mask(vabs(d) <= 0.0625);  // per lane, so that lanes never mix (and NaN takes the full path)
+  if (any(far)) {
+    V sf, cf;
+    vsincos(x, sf, cf);
+    s = sel(far, sf, s);
+    c = sel(far, cf, c);
+  }
 }
 
 /// Right-hand side at (t, x) (t already the left limit at a segment's end) and,
