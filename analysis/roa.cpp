@@ -222,7 +222,7 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.stop_certified = !o.no_stop;
   spec.ideal_sensing = o.ideal_sensing;
   spec.lanes = !o.no_lanes;
-  spec.backend = c.backend;  // --set run.integrator=odeint for the fast path
+  spec.backend = c.backend;  // --set run.integrator=odeint (or dop853) for the fast path
   RoaSweep sweep(c.params, c.integrator, spec);
   const CertifiedSet& cert = sweep.certified();
   const std::string head = header(c, spec, cert, sweep.lanes() ? batch::kernel_name(batch::Kernel::best) : "off");
@@ -327,7 +327,7 @@ std::function<int()> add_roa(CLI::App& app) {
   sub->add_flag("--ideal-sensing", o->ideal_sensing,
                 "the arms know eps exactly, so f = 0 is no singular set (the setting of the paper's proof)");
   sub->add_flag("--no-lanes", o->no_lanes,
-                "with run.integrator = odeint: one trajectory at a time instead of SIMD lanes (AVX2 / AVX-512)");
+                "with run.integrator = odeint or dop853: one trajectory at a time instead of SIMD lanes (AVX2 / AVX-512)");
   sub->add_flag("--resume", o->resume, "continue OUT.partial from an interrupted run with the same settings");
   sub->add_option("--out", o->out, "output CSV")->capture_default_str();
   return [o] { return run_roa_cmd(*o); };

@@ -52,7 +52,7 @@ std::function<int()> add_simulate(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
   o->config.add_to(*sub, "fig8");
   sub->add_option("--model", o->model, "reduced | full | compliant (default: the scenario's, reduced)");
-  sub->add_option("--integrator", o->integrator, "cvode | odeint (default: cvode)");
+  sub->add_option("--integrator", o->integrator, "cvode | odeint | dop853 (default: cvode)");
   sub->add_option("--out", o->out, "output CSV (default: SCENARIO.csv)");
   sub->add_flag("--list", o->list, "list the built-in scenarios with their parameters");
   return [o] { return run_simulate(*o); };

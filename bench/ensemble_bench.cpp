@@ -149,7 +149,7 @@ BENCHMARK(trajectory<Dop853Stepper<ReducedModel>>)->Name("trajectory/dop853")->A
 
 // The sweep's samples: 1024 Sobol' starts around the fig8 start, integrated to
 // the horizon (no certified-set stop), so every trajectory costs what a bare one does.
-enum Path { cvode_path = 0, odeint_path = 1, lanes_path = 2 };
+enum Path { cvode_path = 0, odeint_path = 1, lanes_path = 2, lanes_dop853_path = 3 };
 RoaSpec ensemble_spec(long path) {
   RoaSpec spec;
   spec.n = 1024;
@@ -157,8 +157,8 @@ RoaSpec ensemble_spec(long path) {
   spec.eps2 = {-0.2, 0.2};
   spec.d_hat = {0.4, 0.8};
   spec.stop_certified = false;
-  spec.backend = path == cvode_path ? Backend::cvode : Backend::odeint;
-  spec.lanes = path == lanes_path;
+  spec.backend = path == cvode_path ? Backend::cvode : path == lanes_dop853_path ? Backend::dop853 : Backend::odeint;
+  spec.lanes = path == lanes_path || path == lanes_dop853_path;
   return spec;
 }
 
@@ -179,7 +179,7 @@ void ensemble(benchmark::State& st) {
 }
 BENCHMARK(ensemble)
     ->Name("ensemble")
-    ->ArgNames({"threads", "path", "dense"})  // path: 0 cvode, 1 odeint, 2 odeint in SIMD lanes
+    ->ArgNames({"threads", "path", "dense"})  // path: 0 cvode, 1 odeint, 2 odeint in SIMD lanes, 3 dop853 in them
     ->Args({1, cvode_path, 0})
     ->Args({1, odeint_path, 0})
     ->Args({2, odeint_path, 0})
@@ -187,6 +187,8 @@ BENCHMARK(ensemble)
     ->Args({2, lanes_path, 0})
     ->Args({1, odeint_path, 1})
     ->Args({1, lanes_path, 1})
+    ->Args({1, lanes_dop853_path, 0})
+    ->Args({1, lanes_dop853_path, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -212,11 +214,12 @@ void bare(benchmark::State& st) {
   st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
 }
 // The same starts through the lanes directly (no rows, no certified-set test).
+template <Backend B>
 void bare_lanes(benchmark::State& st) {
   const Config c = settings(st.range(0) != 0);
   const RoaSpec spec = ensemble_spec(lanes_path);
   const SamplePoints pts(spec.sampler, spec.grid, spec.n, spec.seed);
-  const auto prob = batch_problem(c.params, c.integrator, Backend::odeint, -1.0, false);
+  const auto prob = batch_problem(c.params, c.integrator, B, -1.0, false);
   if (!prob) return st.SkipWithError("no SIMD lanes on this CPU");
   std::vector<double> starts;
   for (long i = 0; i < spec.n; ++i) {
@@ -235,9 +238,11 @@ void bare_lanes(benchmark::State& st) {
   }
   st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
 }
-BENCHMARK(bare_lanes)->Name("bare/lanes")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(bare_lanes<Backend::odeint>)->Name("bare/lanes")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(bare_lanes<Backend::dop853>)->Name("bare/lanes_dop853")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(bare<CvodeStepper<ReducedModel>>)->Name("bare/cvode")->ArgName("dense")->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(bare<OdeintStepper<ReducedModel>>)->Name("bare/odeint")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(bare<Dop853Stepper<ReducedModel>>)->Name("bare/dop853")->ArgName("dense")->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace comanip

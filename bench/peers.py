@@ -2,9 +2,10 @@
 """Peers of comanip's trajectory benchmark, measured in one run.
 
 The reduced closed loop (33)-(39) with the fig8 parameters (horizon 60 s) is
-integrated by comanip (CVODE Adams, odeint Dormand-Prince 5(4), and the same
-Dormand-Prince in SIMD lanes on a batch of 1024 copies of the start, time per
-trajectory = time per batch / 1024; all timed by bench/ensemble_bench) and by SciPy: solve_ivp with RK45, DOP853 and LSODA, and
+integrated by comanip (CVODE Adams, odeint Dormand-Prince 5(4), DOP853, and
+the same Dormand-Prince and DOP853 in SIMD lanes on a batch of 1024 copies of
+the start, time per trajectory = time per batch / 1024; all timed by
+bench/ensemble_bench) and by SciPy: solve_ivp with RK45, DOP853 and LSODA, and
 scipy.integrate.odeint (ODEPACK LSODA). Every integrator gets the same
 equations, initial state, rtol and atol = rtol / 100.
 
@@ -160,9 +161,13 @@ def bench_times(results):
     return times
 
 
-def lanes_final(results, rtol):
+SCALAR = ("cvode", "odeint", "dop853")  # comanip simulate --integrator ...
+LANES = ("lanes", "lanes_dop853")      # ensemble_bench trajectory/<name>
+
+
+def lanes_final(results, name, rtol):
     """The lanes' final state at rtol (ensemble_bench counters x_end_0..3)."""
-    rec = results[f"trajectory/lanes/rtol_exp:{round(-math.log10(rtol))}"][2]
+    rec = results[f"trajectory/{name}/rtol_exp:{round(-math.log10(rtol))}"][2]
     return np.array([rec[f"x_end_{k}"] for k in range(4)])
 
 
@@ -196,9 +201,10 @@ def main():
     times = bench_times(results)
     wp = []
     for rtol in RTOLS:
-        finals = {f"comanip {b}": comanip_run(comanip, b, rtol)[1] for b in ("cvode", "odeint")}
-        finals["comanip lanes"] = lanes_final(results, rtol)
-        row_times = {f"comanip {b}": times[(b, rtol)] for b in ("cvode", "odeint", "lanes")}
+        finals = {f"comanip {b}": comanip_run(comanip, b, rtol)[1] for b in SCALAR}
+        for b in LANES:
+            finals[f"comanip {b}"] = lanes_final(results, b, rtol)
+        row_times = {f"comanip {b}": times[(b, rtol)] for b in SCALAR + LANES}
         for name, fn in peer_runs(model, rtol).items():
             print(f"peers: {name} at rtol {rtol:g}", file=sys.stderr)
             row_times[name], finals[name] = timed(fn, 1.0 if rtol < 1e-8 else 2.0)
@@ -210,7 +216,7 @@ def main():
 
     finals, t8 = at8
     rows, bad = [], []
-    fastest = min(t8["comanip cvode"], t8["comanip odeint"], t8["comanip lanes"])
+    fastest = min(t8[f"comanip {b}"] for b in SCALAR + LANES)
     for name in finals:
         gap = np.max(np.abs(finals[name] - finals["comanip cvode"]))
         if gap > AGREE:
@@ -245,6 +251,13 @@ def main():
          f"{per(ens(1, 1, 1)) / per(bare('odeint', 1)):.2f}"],
         ["with dt_out 0.05 s: sweep engine / bare (lanes, 1 thread)", f"{per(ens(1, 2, 1)) / per(bare('lanes', 1)):.2f}"],
         ["with dt_out 0.05 s: sweep trajectories/s (lanes, 1 thread)", f"{1 / per(ens(1, 2, 1), True):.0f}"],
+        ["sweep engine / bare trajectory (lanes_dop853, 1 thread)", f"{per(ens(1, 3)) / per(bare('lanes_dop853')):.2f}"],
+        ["with dt_out 0.05 s: sweep engine / bare (lanes_dop853, 1 thread)",
+         f"{per(ens(1, 3, 1)) / per(bare('lanes_dop853', 1)):.2f}"],
+        ["sweep trajectories/s, lanes_dop853, 1 thread (dt_out 60 s / 0.05 s)",
+         f"{1 / per(ens(1, 3), True):.0f} / {1 / per(ens(1, 3, 1), True):.0f}"],
+        ["bare trajectories/s on the sweep's starts: odeint / dop853 (1 thread)",
+         f"{1 / per(bare('odeint'), True):.0f} / {1 / per(bare('dop853'), True):.0f}"],
         ["sweep trajectories/s, cvode, 1 thread", f"{1 / per(ens(1, 0), True):.0f}"],
         ["sweep trajectories/s, odeint, 1 thread", f"{1 / per(ens(1, 1), True):.0f}"],
         ["sweep trajectories/s, odeint, 2 threads", f"{1 / per(ens(2, 1), True):.0f}"],
@@ -253,7 +266,7 @@ def main():
     ]
     rhs = results["rhs/reduced"][0]
     rhs_lane = results["rhs/lanes"][0] / results["rhs/lanes"][2]["points"]
-    for b, r in (("cvode", rhs), ("odeint", rhs), ("lanes", rhs_lane)):
+    for b, r in (("cvode", rhs), ("odeint", rhs), ("dop853", rhs), ("lanes", rhs_lane), ("lanes_dop853", rhs_lane)):
         cpu, _, rec = results[f"trajectory/{b}/rtol_exp:8"]
         cpu /= rec.get("batch", 1)
         limit = rec["rhs_evals"] * r
@@ -261,16 +274,19 @@ def main():
                       f"{cpu / limit:.2f}"])
     # the lanes' arithmetic limit with the event scan: 3 interior event evaluations
     # (each ~ one rhs) in every step the event screen does not prove unneeded
-    rec = results["trajectory/lanes/rtol_exp:8"][2]
-    scanned = rec["steps"] - rec["scans_skipped"]
-    with_scan = (rec["rhs_evals"] + 3 * scanned) * rhs_lane
-    speed.append([f"lanes: steps whose interior event points the screen skipped", f"{rec['scans_skipped']:.0f} of {rec['steps']:.0f}"])
-    speed.append([f"lanes: (rhs + 3 scan points in {scanned:.0f} steps) x rhs/lanes, us", f"{with_scan * 1e6:.1f}"])
-    speed.append(["lanes trajectory / that limit", f"{times[('lanes', 1e-8)] / with_scan:.2f}"])
-    speed.append(["SciPy RK45 / comanip lanes", f"{t8['scipy RK45'] / t8['comanip lanes']:.0f}"])
-    speed.append(["SciPy LSODA / comanip lanes", f"{t8['scipy LSODA'] / t8['comanip lanes']:.0f}"])
-    speed.append(["scipy odeint (LSODA) / comanip lanes", f"{t8['scipy odeint'] / t8['comanip lanes']:.0f}"])
-    speed.append(["RK45 at the lanes' rhs-only limit (max ratio with 1255 rhs)", f"{t8['scipy RK45'] / (rec['rhs_evals'] * rhs_lane):.0f}"])
+    for b in LANES:
+        rec = results[f"trajectory/{b}/rtol_exp:8"][2]
+        scanned = rec["steps"] - rec["scans_skipped"]
+        with_scan = (rec["rhs_evals"] + 3 * scanned) * rhs_lane
+        speed.append([f"{b}: steps whose interior event points the screen skipped", f"{rec['scans_skipped']:.0f} of {rec['steps']:.0f}"])
+        if rec.get("dense_skipped", 0):
+            speed.append([f"{b}: steps whose 3 dense-output stages were not needed", f"{rec['dense_skipped']:.0f} of {rec['steps']:.0f}"])
+        speed.append([f"{b}: (rhs + 3 scan points in {scanned:.0f} steps) x rhs/lanes, us", f"{with_scan * 1e6:.1f}"])
+        speed.append([f"{b} trajectory / that limit", f"{times[(b, 1e-8)] / with_scan:.2f}"])
+        for peer in ("scipy RK45", "scipy DOP853", "scipy LSODA", "scipy odeint"):
+            speed.append([f"{peer} / comanip {b}", f"{t8[peer] / t8[f'comanip {b}']:.0f}"])
+        speed.append([f"RK45 at {b}' rhs-only limit (max ratio with {rec['rhs_evals']:.0f} rhs)",
+                      f"{t8['scipy RK45'] / (rec['rhs_evals'] * rhs_lane):.0f}"])
     write_csv(os.path.join(out_dir, "speed.csv"), ["figure", "value"], speed)
     print()
     print("| comanip | value |")

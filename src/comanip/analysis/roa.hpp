@@ -55,7 +55,7 @@ struct RoaSpec {
   bool stop_certified = true;  ///< stop a trajectory once it enters the certified set
   bool ideal_sensing = false;  ///< arms know eps exactly: f = 0 is no singular set (the paper's proof of (43))
   Backend backend = Backend::cvode;  ///< odeint is the fast path (bench/), cvode the reference
-  bool lanes = true;  ///< with odeint: integrate 4 starts at once in SIMD lanes (integrate/batch.hpp) where the CPU can
+  bool lanes = true;  ///< with odeint or dop853: integrate 4 or 8 starts at once in SIMD lanes (integrate/batch.hpp) where the CPU can
   long size() const;
   void validate() const;     ///< throws std::invalid_argument naming the field
 };
@@ -122,15 +122,15 @@ struct RoaSummary {
 /// CVODE memory) per OpenMP thread. run_chunk() classifies samples
 /// [start, start + n) in parallel and returns them in index order, so results do
 /// not depend on the thread count, and chunks can be spread over processes.
-/// With spec.lanes and odeint, the chunk's samples go through the SIMD lanes
-/// (the same Dormand-Prince and events, 4 or 8 trajectories per instruction),
+/// With spec.lanes and odeint or dop853, the chunk's samples go through the SIMD
+/// lanes (the same method and events, 4 or 8 trajectories per instruction),
 /// every thread pulling starts from one queue.
 class RoaSweep {
  public:
   RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const RoaSpec& spec);  ///< validates
   long size() const { return points_.size(); }
   const CertifiedSet& certified() const { return cert_; }
-  /// True when the trajectories run in SIMD lanes (spec.lanes, odeint, and a CPU and problem they can run).
+  /// True when the trajectories run in SIMD lanes (spec.lanes, odeint or dop853, and a CPU and problem they can run).
   bool lanes() const { return lanes_.has_value(); }
   std::vector<RoaRow> run_chunk(long start, long n);
 
