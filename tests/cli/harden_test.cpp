@@ -305,7 +305,7 @@ const Fault kFaults[] = {
 };
 
 INSTANTIATE_TEST_SUITE_P(SimulateFaults, Faults,
-                         ::testing::Combine(::testing::ValuesIn(kFaults), ::testing::Values("cvode", "odeint")),
+                         ::testing::Combine(::testing::ValuesIn(kFaults), ::testing::Values("cvode", "odeint", "dop853")),
                          [](const auto& info) {
                            return std::string(std::get<0>(info.param).name) + "_" + std::get<1>(info.param);
                          });
@@ -314,7 +314,7 @@ INSTANTIATE_TEST_SUITE_P(SimulateFaults, Faults,
 
 TEST_F(Cli, SimulateIsByteIdenticalAcrossRepeatsAndThreadCounts) {
   for (const char* model : {"reduced", "full", "compliant"}) {
-    for (const char* backend : {"cvode", "odeint"}) {
+    for (const char* backend : {"cvode", "odeint", "dop853"}) {
       const std::string args = std::string("simulate --scenario fig9 --set integrator.horizon=20 --model ") + model +
                                " --integrator " + backend;
       ASSERT_EQ(shell("OMP_NUM_THREADS=1 '" COMANIP_BINARY "' " + args + " --out A.csv").status, 0) << args;

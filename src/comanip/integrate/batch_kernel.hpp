@@ -642,13 +642,13 @@ class Runner {
       terms<Row::a, n_step_stages, 1, n_step_stages>(err3, k, i);
       err3 -= bhh[0] * k[0].v[i] + bhh[1] * k[8].v[i] + bhh[2] * k[11].v[i];
       const V sk = p_.atol + p_.rtol * vabs(L_.x.v[i]);
-      const V q5 = err5 / sk, q3 = err3 / sk;
-      n5 = vmax(n5, q5 * q5);
-      n3 = vmax(n3, q3 * q3);
+      n5 = vmax(n5, vabs(err5 / sk));
+      n3 = vmax(n3, vabs(err3 / sk));
       fin &= is_finite(x8.v[i]);
     }
-    const V en = sel(n5 > 0, vabs(h) * (n5 / vsqrt(n5 + 0.01 * n3)), V{});
-    fin &= is_finite(en) & is_finite(n5) & is_finite(n3);
+    const V q = n3 / n5;
+    const V en = sel(n5 > 0, vabs(h) * (n5 / vsqrt(1.0 + 0.01 * (q * q))), V{});
+    fin &= is_finite(en);  // Dop853Method: x_new and e finite
     M act{};
     for (int l = 0; l < W; ++l) act[l] = L_.active[l] ? -1 : 0;
     const M pass = fin & mask(en <= 1.0);  // the trials whose end point is evaluated

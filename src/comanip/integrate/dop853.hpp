@@ -6,7 +6,7 @@
 //
 // Per trial step: stages 1-11 (stage 0 is the previous step's last), the
 // 8th-order solution, and the error
-//   e = |h| n5 / sqrt(n5 + 0.01 n3),  n = max_i (err_i / (atol + rtol |x_i|))^2,
+//   e = |h| n5^2 / sqrt(n5^2 + 0.01 n3^2),  n = max_i |err_i| / (atol + rtol |x_i|),
 // Hairer's blend of the 5th- and 3rd-order estimates, with the max norm of the
 // odeint backend's test where dop853.f has a root mean square. (Taken per
 // component instead, the blend jumps wherever one component's 3rd-order
@@ -44,8 +44,9 @@ class Dop853Method {
     }
     err3 -= bhh[0] * k_[0] + bhh[1] * k_[8] + bhh[2] * k_[11];
     const auto sk = (opt.atol + opt.rtol * x.array().abs()).eval();
-    const double n5 = (err5.array() / sk).square().maxCoeff(), n3 = (err3.array() / sk).square().maxCoeff();
-    const double e = n5 > 0 ? std::abs(h) * (n5 / std::sqrt(n5 + 0.01 * n3)) : 0.0;
+    const double n5 = (err5.array() / sk).abs().maxCoeff(), n3 = (err3.array() / sk).abs().maxCoeff();
+    const double q = n3 / n5;  // the blend without squaring the scaled errors (they overflow at atol 1e-300)
+    const double e = n5 > 0 ? std::abs(h) * (n5 / std::sqrt(1 + 0.01 * (q * q))) : 0.0;
     bool finite = x_new.allFinite() && std::isfinite(e);
     if (finite && e <= 1.0) {
       f(t + h, x_new, dx_new);
