@@ -302,9 +302,16 @@ TEST_P(LaneMethod, TheEventScreenChangesNothing) {
         EXPECT_EQ(a.out[static_cast<std::size_t>(&o - b.out.data())].scans_skipped, 0);
         EXPECT_EQ(a.out[static_cast<std::size_t>(&o - b.out.data())].dense_skipped, 0);
       }
-      // all lanes of a register must pass for their interior points to be
-      // skipped; DOP853's dense stages are counted per lane
-      EXPECT_GT(GetParam() == Backend::dop853 ? dense_skipped : skipped, steps / 10) << "the screen clears some steps";
+      // All lanes of a register must pass for their interior points to be
+      // skipped; DOP853's dense stages are counted per lane. Over this box the
+      // screen clears 76-95 % of Dormand-Prince's steps but only 3.5-6 % of
+      // DOP853's (55 % at k_delta = 1): its bounds on |f| at the dense stages
+      // are loose for the longer steps (47 of 52 on the fig8 run, bench/).
+      if (GetParam() == Backend::dop853) {
+        EXPECT_GT(dense_skipped, steps / 50) << "the screen clears some steps";
+      } else {
+        EXPECT_GT(skipped, steps / 10) << "the screen clears some steps";
+      }
       std::printf("%s %s k_delta %g ideal %d motion %d: %ld of %ld steps without interior points, %ld without dense stages\n",
                   to_string(GetParam()), batch::kernel_name(k), cs.k_delta, cs.ideal, cs.motion, skipped, steps,
                   dense_skipped);

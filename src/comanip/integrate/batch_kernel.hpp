@@ -262,7 +262,7 @@ struct Lanes {
   G g;  ///< events at (t_new, x)
   // per-lane bookkeeping
   long index[W];
-  bool active[W], need_start[W];
+  bool active[W], need_start[W], need_init[W];  ///< need_init: DOP853's first step from its estimate
   int seg[W];
   long out_k[W];
   bool final_emitted[W];
@@ -338,7 +338,7 @@ class Runner {
   /// An idle lane holds a harmless state so that its arithmetic stays finite and cheap.
   void park(int l) {
     L_.active[l] = false;
-    L_.need_start[l] = false;
+    L_.need_start[l] = L_.need_init[l] = false;
     L_.t_old[l] = L_.t_new[l] = 0;
     L_.t_stop[l] = L_.t_left[l] = 1;
     L_.dt[l] = L_.h[l] = 1e-3;
@@ -387,6 +387,7 @@ class Runner {
     L_.t_left[l] = __builtin_nextafter(t_stop, t0);
     L_.t_old[l] = L_.t_new[l] = t0;
     for (int k = 0; k < N; ++k) L_.x_old.v[k][l] = L_.x.v[k][l];
+    L_.need_init[l] = L_.dt[l] <= 0 && p_.method == Method::dop853;  // set in start_pending()
     if (L_.dt[l] <= 0) L_.dt[l] = t_stop - t0 < 1e-4 ? t_stop - t0 : 1e-4;
     if (t_stop - t0 < L_.dt[l]) L_.dt[l] = t_stop - t0;
     L_.need_start[l] = true;
@@ -407,6 +408,38 @@ class Runner {
     for (int l = 0; l < W; ++l)
       if (L_.need_start[l]) {
         L_.need_start[l] = false;
+        ++L_.rhs_evals[l];
+      }
+    initial_steps(dx);
+  }
+
+  /// Dop853Method::initial_step for the lanes starting a run (need_init), from
+  /// f = dx at their start: one more evaluation each.
+  void initial_steps(const S& dx) {
+    M m{};
+    for (int l = 0; l < W; ++l) m[l] = L_.need_init[l] ? -1 : 0;
+    if (!any(m)) return;
+    V nf{}, nx{};
+    for (int i = 0; i < N; ++i) {
+      const V sk = p_.atol + p_.rtol * vabs(L_.x.v[i]);
+      nf = vmax(nf, vabs(dx.v[i] / sk));
+      nx = vmax(nx, vabs(L_.x.v[i] / sk));
+    }
+    const M rest = mask(nf <= 1e-5) | mask(nx <= 1e-5);
+    const V h0 = sel(rest, splat(1e-6), 0.01 * (nx / nf));
+    S x1, dx1;
+    for (int i = 0; i < N; ++i) x1.v[i] = L_.x.v[i] + h0 * dx.v[i];
+    eval(p_, vmin(L_.t_new + h0, L_.t_left), x1, dx1, nullptr);
+    V r{};
+    for (int i = 0; i < N; ++i) r = vmax(r, vabs((dx1.v[i] - dx.v[i]) / (p_.atol + p_.rtol * vabs(L_.x.v[i]))));
+    r = r / h0;
+    const V mr = vmax(r, nf);
+    const V h1 = sel(mr <= 1e-15, vmax(splat(1e-6), h0 * 1e-3), root8(0.01 / mr));
+    const V h = sel(rest, h1, vmin(100 * h0, h1));
+    L_.dt = sel(m, vmin(h, L_.t_stop - L_.t_new), L_.dt);
+    for (int l = 0; l < W; ++l)
+      if (L_.need_init[l]) {
+        L_.need_init[l] = false;
         ++L_.rhs_evals[l];
       }
   }

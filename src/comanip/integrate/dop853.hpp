@@ -56,6 +56,26 @@ class Dop853Method {
     return {e, finite};
   }
 
+  /// A run's first trial step, after Hairer's estimate (dop853.f, HINIT) with
+  /// max norms scaled by atol + rtol |x|: h0 = 0.01 |x| / |f| (1e-6 where
+  /// either is below 1e-5), one Euler step there for the rate's change
+  /// r = |f(t + h0, x + h0 f) - f| / h0, h1 = (0.01 / max(r, |f|))^(1/8), and
+  /// min(100 h0, h1). Where f = 0 (a start at rest, fig8's) h0 is no estimate
+  /// and h1 alone is taken: 0.056 s instead of 1e-4 s on fig8.
+  template <class F>
+  static double initial_step(F&& f, double t, const State& x, const State& dx, const IntegratorOptions& opt) {
+    const auto sk = (opt.atol + opt.rtol * x.array().abs()).eval();
+    const double nf = (dx.array() / sk).abs().maxCoeff(), nx = (x.array() / sk).abs().maxCoeff();
+    const bool rest = nf <= 1e-5 || nx <= 1e-5;
+    const double h0 = rest ? 1e-6 : 0.01 * (nx / nf);
+    State dx1;
+    f(t + h0, State(x + h0 * dx), dx1);
+    const double r = ((dx1 - dx).array() / sk).abs().maxCoeff() / h0;
+    const double m = std::max(r, nf);
+    const double h1 = m <= 1e-15 ? std::max(1e-6, h0 * 1e-3) : root8(0.01 / m);
+    return rest ? h1 : std::min(100 * h0, h1);
+  }
+
   static double grow(double e) {
     return e < 0.5 ? std::clamp(0.9 / root8(std::max(e, 1e-10)), 1.0, 5.0) : 1.0;
   }

@@ -22,6 +22,7 @@
 //   RkAttempt attempt(f, t, x, dx, h, x_new, dx_new, opt)  // one trial step from (t, x), dx = f(t, x);
 //                                                          // dx_new = f(t + h, x_new) if it may be accepted
 //   double grow(double e), shrink(double e)                // step-size factors after an accepted / rejected trial
+//   double initial_step(f, t, x, dx, opt)                  // a run's first trial step (dx = f(t, x))
 //   void interpolate(f, t, t_old, x_old, dx_old, t_new, x_new, dx_new, x)  // within the last accepted step
 // with f(t, x, dx) the counted right-hand side.
 #include <algorithm>
@@ -65,7 +66,7 @@ class RkStepper {
     call(x_new_, dx_new_, t0);
     dx_old_ = dx_new_;
     events_at(t0, x_new_, g_new_);
-    if (dt_ <= 0) dt_ = std::min(1e-4, t_stop - t0);
+    if (dt_ <= 0) dt_ = std::min(method_.initial_step(sys(), t0, x_new_, dx_new_, opt_), t_stop - t0);
     dt_ = std::min(dt_, t_stop - t0);
   }
 

@@ -28,6 +28,12 @@ class OdeintDopri5 {
     return {e, x_new.allFinite() && dx_new.allFinite() && std::isfinite(e)};
   }
 
+  /// A run's first trial step: 1e-4 s, grown by the step-size rule from there.
+  template <class F>
+  static double initial_step(F&&, double, const State&, const State&, const IntegratorOptions&) {
+    return 1e-4;
+  }
+
   static double grow(double e) { return e < 0.5 ? std::min(5.0, 0.9 * std::pow(std::max(e, 1e-10), -1.0 / 5)) : 1.0; }
   static double shrink(double e) { return std::max(0.2, 0.9 * std::pow(e, -1.0 / 4)); }
 
