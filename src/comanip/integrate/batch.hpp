@@ -24,9 +24,10 @@
 // The kernel (batch_kernel.hpp, compiled by batch_avx2.cpp with -mavx2 -mfma
 // and by batch_avx512.cpp with AVX-512 too) runs only where the CPU has that
 // instruction set, so nothing it defines may be shared with code compiled for
-// plain x86-64: this header has no
-// inline functions, no templates and only trivial aggregates (value-initialise
-// them with {}), and the kernel includes nothing but it and <immintrin.h>.
+// plain x86-64: this header has no inline functions, no templates and only
+// trivial aggregates (value-initialise them with {}), and the kernel includes
+// nothing but it, <immintrin.h>, illinois.hpp (a template each caller
+// instantiates with its own type) and dop853_tableau.hpp (data only).
 #include <cstdint>
 
 namespace comanip::batch {
