@@ -266,7 +266,8 @@ struct Lanes {
   int seg[W];
   long out_k[W];
   bool final_emitted[W];
-  long steps[W], rhs_evals[W], failures[W], skipped[W], dense_skipped[W];
+  V next_out;  ///< next_output() of every lane (+inf for idle lanes), kept with out_k
+  V steps, rhs_evals, failures, skipped, dense_skipped;  ///< counters per lane (exact integers)
 };
 
 /// g went from ga (nonzero) to gb across or onto its root (OdeintStepper::crosses).
@@ -320,9 +321,12 @@ class Runner {
       for (;;) {  // start segments, then settle every lane whose step already covers its target
         start_pending();
         emit_outputs();
+        // service(l) changes only lanes whose step reached their target or step limit
+        const M due = mask(L_.t_new >= vmin(L_.next_out, L_.t_stop)) | mask(L_.steps >= static_cast<double>(p_.max_steps));
+        if (!any(due)) break;
         bool changed = false;
         for (int l = 0; l < W; ++l)
-          if (L_.active[l]) changed = service(l) || changed;
+          if (L_.active[l] && due[l]) changed = service(l) || changed;
         if (!changed) break;
       }
       bool any_active = false;
@@ -339,6 +343,7 @@ class Runner {
   void park(int l) {
     L_.active[l] = false;
     L_.need_start[l] = L_.need_init[l] = false;
+    L_.next_out[l] = __builtin_inf();
     L_.t_old[l] = L_.t_new[l] = 0;
     L_.t_stop[l] = L_.t_left[l] = 1;
     L_.dt[l] = L_.h[l] = 1e-3;
@@ -371,6 +376,7 @@ class Runner {
       L_.seg[l] = 0;
       L_.out_k[l] = 1;
       L_.final_emitted[l] = final_at_start_;
+      L_.next_out[l] = next_output(l);
       L_.steps[l] = L_.rhs_evals[l] = L_.failures[l] = L_.skipped[l] = L_.dense_skipped[l] = 0;
       L_.dt[l] = 0;  // reset(): forget the previous run's step size
       for (int k = 0; k < N; ++k) L_.x.v[k][l] = x0[k];
@@ -457,6 +463,7 @@ class Runner {
   /// interpolate and evaluate those lanes there together, and observe.
   void emit_outputs() {
     for (;;) {
+      if (!any(mask(L_.next_out <= L_.t_new))) return;  // no lane has an output due
       M m{};
       V tk = L_.t_new;
       for (int l = 0; l < W; ++l) {
@@ -481,6 +488,7 @@ class Runner {
         observe_(ctx_, L_.index[l], tk[l], xl, aux);
         if (L_.out_k[l] > n_out_) L_.final_emitted[l] = true;
         ++L_.out_k[l];
+        L_.next_out[l] = next_output(l);
       }
     }
   }
@@ -539,11 +547,11 @@ class Runner {
     o.end = end;
     o.t_end = t;
     for (int k = 0; k < N; ++k) o.x_end[k] = x ? x[k] : L_.x.v[k][l];
-    o.steps = L_.steps[l];
-    o.rhs_evals = L_.rhs_evals[l];
-    o.error_test_failures = L_.failures[l];
-    o.scans_skipped = L_.skipped[l];
-    o.dense_skipped = L_.dense_skipped[l];
+    o.steps = static_cast<long>(L_.steps[l]);
+    o.rhs_evals = static_cast<long>(L_.rhs_evals[l]);
+    o.error_test_failures = static_cast<long>(L_.failures[l]);
+    o.scans_skipped = static_cast<long>(L_.skipped[l]);
+    o.dense_skipped = static_cast<long>(L_.dense_skipped[l]);
     return o;
   }
 
@@ -650,9 +658,9 @@ class Runner {
     L_.h = sel(acc, h, L_.h);
     blend(acc, g7, L_.g);
     L_.dt = sel(act, dt_next, L_.dt);
-    for (int l = 0; l < W; ++l) L_.rhs_evals[l] += L_.active[l] ? 6 : 0;
+    L_.rhs_evals += sel(act, splat(6.0), V{});
     const M ok = p_.scan_always ? M{} : screen(g0, t, h, radius_dopri5(h, L_.dx_old, k3, k4, k5, k6, k7));  // dx_old: this step's k1
-    settle(acc, fin, ok, g0, h, x5);
+    settle(act, acc, fin, ok, g0, h, x5);
   }
 
 
@@ -707,7 +715,7 @@ class Runner {
     }
     blend(acc, g12, L_.g);
     L_.dt = sel(act, dt_next, L_.dt);
-    for (int l = 0; l < W; ++l) L_.rhs_evals[l] += L_.active[l] ? 11 + (pass[l] ? 1 : 0) : 0;
+    L_.rhs_evals += sel(act, sel(pass, splat(12.0), splat(11.0)), V{});
 
     // The dense output (three more stages) where an accepted lane needs it: an
     // output time inside the step, an event sign change at its end, or interior
@@ -732,11 +740,9 @@ class Runner {
         for (int q = 0; q < 7; ++q) L_.r[q].v[i] = sel(acc, r[q], L_.r[q].v[i]);
       }
     }
-    for (int l = 0; l < W; ++l) {
-      if (need[l]) L_.rhs_evals[l] += 3;
-      else if (acc[l]) ++L_.dense_skipped[l];
-    }
-    settle(acc, fin, ok, g0, h, x8);
+    L_.rhs_evals += sel(need, splat(3.0), V{});
+    L_.dense_skipped += sel(acc & ~need, splat(1.0), V{});
+    settle(act, acc, fin, ok, g0, h, x8);
   }
 
   // DOP853's linear combinations with the zero weights pruned at compile time.
@@ -867,7 +873,7 @@ class Runner {
   /// After a trial step on every lane (acc: accepted, fin: finite, x_try its
   /// end; ok: lanes the screen proved free of sign changes at the interior
   /// points): the event scan of the accepted lanes, the failures of the others.
-  void settle(M acc, M fin, M ok, const G& g0, V h, const S& x_try) {
+  void settle(M act, M acc, M fin, M ok, const G& g0, V h, const S& x_try) {
     // events at n_scan = 3 interior points of the accepted steps' interpolants,
     // and which lanes see a sign change anywhere along their step. The interior
     // points are skipped when screen() proves for every accepted lane that no
@@ -897,22 +903,25 @@ class Runner {
       }
     }
 
+    L_.steps += sel(acc, splat(1.0), V{});
+    if (skip) L_.skipped += sel(acc & ~crossed, splat(1.0), V{});
+    const M rejected = act & ~acc;
+    L_.failures += sel(rejected, splat(1.0), V{});
+    // one lane at a time only where an event was crossed or a step underflowed
+    const V dt_min = 1e-14 * vmax(vabs(L_.t_new), splat(1.0));
+    const M visit = (acc & crossed) | (rejected & ~mask(L_.dt > dt_min));
+    if (!any(visit)) return;
     for (int l = 0; l < W; ++l) {
-      if (!L_.active[l]) continue;
+      if (!visit[l]) continue;
       if (acc[l]) {
-        ++L_.steps[l];
-        L_.skipped[l] += skip && !crossed[l];
-        if (crossed[l]) scan(l, g0, gs);
+        scan(l, g0, gs);
         continue;
       }
-      ++L_.failures[l];
       const double tn = L_.t_new[l];
-      const double dt_min = 1e-14 * (__builtin_fabs(tn) > 1 ? __builtin_fabs(tn) : 1.0);
-      if (L_.dt[l] > dt_min) continue;
       // underflow: the root of an event within the solver's time resolution?
       bool fired[NE] = {};
       double xt[N], xr[N];
-      const double reach = 100 * dt_min;
+      const double reach = 100 * dt_min[l];
       for (int i = 0; i < N; ++i) {
         xt[i] = x_try.v[i][l];
         xr[i] = L_.x.v[i][l] + reach * L_.dx.v[i][l];
