@@ -723,9 +723,7 @@ class Runner {
     const M ok = p_.scan_always ? M{} : screen(g0, t, h, radius_dop853(g0, t, h, k));
     M crossed_end{};
     for (int i = 0; i < NE; ++i) crossed_end |= crosses(g0.v[i], L_.g.v[i]);
-    M need{};
-    for (int l = 0; l < W; ++l)
-      need[l] = acc[l] && (!ok[l] || crossed_end[l] || next_output(l) < L_.t_new[l]) ? -1 : 0;
+    const M need = acc & (~ok | crossed_end | mask(L_.next_out < L_.t_new));
     if (any(need)) {
       stages<n_step_stages + 1, n_stages>(t, h, L_.x_old, k, ref);
       for (int i = 0; i < N; ++i) {
