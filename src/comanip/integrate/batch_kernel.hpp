@@ -262,7 +262,8 @@ struct Lanes {
   G g;  ///< events at (t_new, x)
   // per-lane bookkeeping
   long index[W];
-  bool active[W], need_start[W], need_init[W];  ///< need_init: DOP853's first step from its estimate
+  M active, need_start;  ///< per lane: running a start; its segment's first evaluation pending
+  bool need_init[W];     ///< DOP853's first step from its estimate pending (start_pending)
   int seg[W];
   long out_k[W];
   bool final_emitted[W];
@@ -329,8 +330,7 @@ class Runner {
           if (L_.active[l] && due[l]) changed = service(l) || changed;
         if (!changed) break;
       }
-      bool any_active = false;
-      for (int l = 0; l < W; ++l) any_active = any_active || L_.active[l];
+      const bool any_active = any(L_.active);
       if (!any_active) return;
       step();
     }
@@ -341,8 +341,8 @@ class Runner {
 
   /// An idle lane holds a harmless state so that its arithmetic stays finite and cheap.
   void park(int l) {
-    L_.active[l] = false;
-    L_.need_start[l] = L_.need_init[l] = false;
+    L_.active[l] = L_.need_start[l] = 0;
+    L_.need_init[l] = false;
     L_.next_out[l] = __builtin_inf();
     L_.t_old[l] = L_.t_new[l] = 0;
     L_.t_stop[l] = L_.t_left[l] = 1;
@@ -372,7 +372,7 @@ class Runner {
       }
       observe1(i, 0.0, x0);
       L_.index[l] = i;
-      L_.active[l] = true;
+      L_.active[l] = -1;
       L_.seg[l] = 0;
       L_.out_k[l] = 1;
       L_.final_emitted[l] = final_at_start_;
@@ -396,12 +396,11 @@ class Runner {
     L_.need_init[l] = L_.dt[l] <= 0 && p_.method == Method::dop853;  // set in start_pending()
     if (L_.dt[l] <= 0) L_.dt[l] = t_stop - t0 < 1e-4 ? t_stop - t0 : 1e-4;
     if (t_stop - t0 < L_.dt[l]) L_.dt[l] = t_stop - t0;
-    L_.need_start[l] = true;
+    L_.need_start[l] = -1;
   }
 
   void start_pending() {
-    M m{};
-    for (int l = 0; l < W; ++l) m[l] = L_.need_start[l] ? -1 : 0;
+    const M m = L_.need_start;
     if (!any(m)) return;
     S dx;
     G g;
@@ -413,7 +412,7 @@ class Runner {
     blend(m, g, L_.g);
     for (int l = 0; l < W; ++l)
       if (L_.need_start[l]) {
-        L_.need_start[l] = false;
+        L_.need_start[l] = 0;
         ++L_.rhs_evals[l];
       }
     initial_steps(dx);
@@ -635,8 +634,7 @@ class Runner {
       fin &= is_finite(x5.v[i]) & is_finite(k7.v[i]);
     }
     fin &= is_finite(en);
-    M act{};
-    for (int l = 0; l < W; ++l) act[l] = L_.active[l] ? -1 : 0;
+    const M act = L_.active;
     const M acc = fin & mask(en <= 1.0) & act;
     // step-size rule of OdeintStepper::step
     const V grow = sel(en < 0.5, vmin(splat(5.0), 0.9 * vpow(vmax(en, splat(1e-10)), splat(-1.0 / 5))), splat(1.0));
@@ -690,8 +688,7 @@ class Runner {
     const V q = n3 / n5;
     const V en = sel(n5 > 0, vabs(h) * (n5 / vsqrt(1.0 + 0.01 * (q * q))), V{});
     fin &= is_finite(en);  // Dop853Method: x_new and e finite
-    M act{};
-    for (int l = 0; l < W; ++l) act[l] = L_.active[l] ? -1 : 0;
+    const M act = L_.active;
     const M pass = fin & mask(en <= 1.0);  // the trials whose end point is evaluated
     G g12;
     eval(p_, vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
