@@ -229,11 +229,6 @@ namespace {
 /// One row along its trajectory: the start's sets, the peaks and the last time
 /// outside the tolerances at the output samples, then the fate from how the
 /// run ended. Shared by the scalar backends and the lanes.
-/// sqrt(a^2 + b^2); hypot (5x the cost, a sixth of a default sweep's time) only where a^2 could overflow.
-double norm(double a, double b) {
-  return std::max(std::abs(a), std::abs(b)) < 1e150 ? std::sqrt(a * a + b * b) : std::hypot(a, b);
-}
-
 struct RowRecorder {
   const ModelParams* p;
   const RoaSpec* spec;
@@ -241,7 +236,8 @@ struct RowRecorder {
   RoaRow row;
   RowRecorder(const ModelParams& pp, const RoaSpec& s, const RoaModel& m) : p(&pp), spec(&s), model(&m) {}
 
-  double last_out = 0;  // last sample time outside the tolerances
+  double last_out = 0;       // last sample time outside the tolerances
+  double peak_speed_sq = 0;  // the largest a^2 + b^2 of track_speed's non-overflowing speeds
   bool inside = false;
 
   /// True when the start's fate is known without integrating (inside the certified set).
@@ -255,6 +251,7 @@ struct RowRecorder {
     row.in_certified = cert.contains(eps1, eps2, 1.0 / d_hat, *p);
     row.t_converge = nan;
     last_out = 0;
+    peak_speed_sq = 0;
     inside = false;
     if (row.in_certified && spec->stop_certified && p->adapt.active(0.0)) {
       row.fate = Fate::certified;
@@ -272,15 +269,24 @@ struct RowRecorder {
   void observe(double t, double eps1, double eps2, double delta_hat, const Trig<double>& tr, const Errors<double>& e) {
     const auto ft = force_terms(tr, e, p->force);
     row.peak_df = std::max({row.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
-    const double s1 = norm(e.v_o - e.v_omega_hat, p->force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
-    const double s2 = norm(e.v_o + e.v_omega_hat, p->force.k_p2 * ft.df2);
-    row.peak_speed = std::max({row.peak_speed, s1, s2});
+    track_speed(e.v_o - e.v_omega_hat, p->force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
+    track_speed(e.v_o + e.v_omega_hat, p->force.k_p2 * ft.df2);
     inside = std::abs(eps1) <= spec->tol_eps && std::abs(eps2) <= spec->tol_eps &&
              std::abs(1.0 / delta_hat - p->plant.d) <= spec->tol_d * p->plant.d;
     if (!inside) last_out = t;
   }
 
+  /// The peak of sqrt(a^2 + b^2) over the samples: of the squares, with one square
+  /// root in finish() (sqrt is monotone and correctly rounded, so the same number
+  /// as the largest root; 2 of a default sweep's 5 roots or divisions per
+  /// sample); hypot where a^2 could overflow.
+  void track_speed(double a, double b) {
+    if (std::max(std::abs(a), std::abs(b)) < 1e150) peak_speed_sq = std::max(peak_speed_sq, a * a + b * b);
+    else row.peak_speed = std::max(row.peak_speed, std::hypot(a, b));
+  }
+
   void finish(Status status, double t_end, const std::string& message) {
+    row.peak_speed = std::max(row.peak_speed, std::sqrt(peak_speed_sq));
     row.t_end = t_end;
     switch (status) {
       case Status::completed:
