@@ -285,7 +285,7 @@ def main():
         speed.append([f"{b} trajectory / that limit", f"{times[(b, 1e-8)] / with_scan:.2f}"])
         for peer in ("scipy RK45", "scipy DOP853", "scipy LSODA", "scipy odeint"):
             speed.append([f"{peer} / comanip {b}", f"{t8[peer] / t8[f'comanip {b}']:.0f}"])
-        speed.append([f"RK45 at {b}' rhs-only limit (max ratio with {rec['rhs_evals']:.0f} rhs)",
+        speed.append([f"RK45 at the {b} rhs-only limit (max ratio with {rec['rhs_evals']:.0f} rhs)",
                       f"{t8['scipy RK45'] / (rec['rhs_evals'] * rhs_lane):.0f}"])
     write_csv(os.path.join(out_dir, "speed.csv"), ["figure", "value"], speed)
     print()

@@ -21,7 +21,7 @@ using namespace dop853;
 double b(int j) { return a[n_step_stages][j]; }
 
 // Row sums: every stage is evaluated at the time its weights reach (to the
-// rounding of the sum: a few ulp of sum_j |a_sj|, up to 100 for stage 9).
+// rounding of the sum: a few ulp of sum_j |a_sj|, which is 96 for row 8).
 TEST(Dop853Tableau, RowSumsAreTheStageTimes) {
   for (int s = 1; s < n_stages; ++s) {
     double sum = 0, mag = 0;

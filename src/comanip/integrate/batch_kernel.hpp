@@ -252,6 +252,14 @@ void dense_weights(T th, T w[7]) {
   w[6] = B + C * X7;
 }
 
+/// DOP853's continuous extension minus x_old at theta from its coefficients r
+/// (dop853_tableau.hpp; Dop853Method::interpolate).
+template <class T>
+T dop853_dense(T th, const T* r) {
+  const T th1 = 1.0 - th;
+  return th * (r[0] + th1 * (r[1] + th * (r[2] + th1 * (r[3] + th * (r[4] + th1 * (r[5] + th * r[6]))))));
+}
+
 // ---- lanes
 
 struct Lanes {
@@ -641,26 +649,35 @@ class Runner {
     const V shrink = sel(fin, h * vmax(splat(0.2), 0.9 / vsqrt(vsqrt(en))), 0.25 * h);
     const V dt_next = sel(acc, vmax(L_.dt, h) * grow, shrink);
     const G g0 = L_.g;
-    L_.t_old = sel(acc, t, L_.t_old);
-    L_.t_new = sel(acc, sel(last, L_.t_stop, t + h), L_.t_new);
     for (int i = 0; i < N; ++i) {
-      L_.x_old.v[i] = sel(acc, L_.x.v[i], L_.x_old.v[i]);
-      L_.dx_old.v[i] = sel(acc, k1.v[i], L_.dx_old.v[i]);
-      L_.x.v[i] = sel(acc, x5.v[i], L_.x.v[i]);
-      L_.dx.v[i] = sel(acc, k7.v[i], L_.dx.v[i]);
       L_.k3.v[i] = sel(acc, k3.v[i], L_.k3.v[i]);
       L_.k4.v[i] = sel(acc, k4.v[i], L_.k4.v[i]);
       L_.k5.v[i] = sel(acc, k5.v[i], L_.k5.v[i]);
       L_.k6.v[i] = sel(acc, k6.v[i], L_.k6.v[i]);
     }
-    L_.h = sel(acc, h, L_.h);
-    blend(acc, g7, L_.g);
-    L_.dt = sel(act, dt_next, L_.dt);
+    commit(act, acc, last, t, h, x5, k7, g7, dt_next);
     L_.rhs_evals += sel(act, splat(6.0), V{});
     const M ok = p_.scan_always ? M{} : screen(g0, t, h, radius_dopri5(h, L_.dx_old, k3, k4, k5, k6, k7));  // dx_old: this step's k1
     settle(act, acc, fin, ok, g0, h, x5);
   }
 
+
+  /// The accepted lanes (acc) move on to their trial step's end x_new at t + h
+  /// (t_stop for the last step of a segment), with f and the events there;
+  /// every running lane (act) takes its next step size.
+  void commit(M act, M acc, M last, V t, V h, const S& x_new, const S& f_new, const G& g_new, V dt_next) {
+    L_.t_old = sel(acc, t, L_.t_old);
+    L_.t_new = sel(acc, sel(last, L_.t_stop, t + h), L_.t_new);
+    L_.h = sel(acc, h, L_.h);
+    for (int i = 0; i < N; ++i) {
+      L_.x_old.v[i] = sel(acc, L_.x.v[i], L_.x_old.v[i]);
+      L_.dx_old.v[i] = sel(acc, L_.dx.v[i], L_.dx_old.v[i]);
+      L_.x.v[i] = sel(acc, x_new.v[i], L_.x.v[i]);
+      L_.dx.v[i] = sel(acc, f_new.v[i], L_.dx.v[i]);
+    }
+    blend(acc, g_new, L_.g);
+    L_.dt = sel(act, dt_next, L_.dt);
+  }
 
   /// One DOP853 trial step on every lane (Dop853Method::attempt and RkStepper::step).
   void step_dop853() {
@@ -701,17 +718,7 @@ class Runner {
     const V shrink = sel(fin, h * vmin(vmax(0.9 / root8(en), splat(0.2)), splat(1.0)), 0.25 * h);
     const V dt_next = sel(acc, vmax(L_.dt, h) * grow, shrink);
     const G g0 = L_.g;
-    L_.t_old = sel(acc, t, L_.t_old);
-    L_.t_new = sel(acc, sel(last, L_.t_stop, t + h), L_.t_new);
-    L_.h = sel(acc, h, L_.h);
-    for (int i = 0; i < N; ++i) {
-      L_.x_old.v[i] = sel(acc, L_.x.v[i], L_.x_old.v[i]);
-      L_.dx_old.v[i] = sel(acc, k[0].v[i], L_.dx_old.v[i]);
-      L_.x.v[i] = sel(acc, x8.v[i], L_.x.v[i]);
-      L_.dx.v[i] = sel(acc, k[n_step_stages].v[i], L_.dx.v[i]);
-    }
-    blend(acc, g12, L_.g);
-    L_.dt = sel(act, dt_next, L_.dt);
+    commit(act, acc, last, t, h, x8, k[n_step_stages], g12, dt_next);
     L_.rhs_evals += sel(act, sel(pass, splat(12.0), splat(11.0)), V{});
 
     // The dense output (three more stages) where an accepted lane needs it: an
@@ -1061,14 +1068,11 @@ class Runner {
       return;
     }
     if (p_.method == Method::dop853) {
-      const double th = (t - L_.t_old[l]) / L_.h[l], th1 = 1 - th;
+      const double th = (t - L_.t_old[l]) / L_.h[l];
       for (int i = 0; i < N; ++i) {
-        const S* r = L_.r;
-        x[i] = L_.x_old.v[i][l] +
-               th * (r[0].v[i][l] +
-                     th1 * (r[1].v[i][l] +
-                            th * (r[2].v[i][l] +
-                                  th1 * (r[3].v[i][l] + th * (r[4].v[i][l] + th1 * (r[5].v[i][l] + th * r[6].v[i][l]))))));
+        double r[7];
+        for (int q = 0; q < 7; ++q) r[q] = L_.r[q].v[i][l];
+        x[i] = L_.x_old.v[i][l] + dop853_dense(th, r);
       }
       return;
     }
@@ -1083,12 +1087,11 @@ class Runner {
   /// All lanes' dense output at times t in their last steps (interior points).
   void interpolate(V t, S& x) const {
     if (p_.method == Method::dop853) {
-      const V th = sel(L_.h > 0, (t - L_.t_old) / L_.h, V{}), th1 = 1.0 - th;
-      const S* r = L_.r;
-      for (int i = 0; i < N; ++i)
-        x.v[i] = L_.x_old.v[i] +
-                 th * (r[0].v[i] + th1 * (r[1].v[i] + th * (r[2].v[i] + th1 * (r[3].v[i] + th * (r[4].v[i] +
-                                                                                      th1 * (r[5].v[i] + th * r[6].v[i]))))));
+      const V th = sel(L_.h > 0, (t - L_.t_old) / L_.h, V{});
+      for (int i = 0; i < N; ++i) {
+        const V r[7] = {L_.r[0].v[i], L_.r[1].v[i], L_.r[2].v[i], L_.r[3].v[i], L_.r[4].v[i], L_.r[5].v[i], L_.r[6].v[i]};
+        x.v[i] = L_.x_old.v[i] + dop853_dense(th, r);
+      }
       return;
     }
     const V h = L_.t_new - L_.t_old;
