@@ -2,6 +2,14 @@
 
 #include "comanip/io/scenarios.hpp"
 
+// Both set by analysis/CMakeLists.txt.
+#ifndef COMANIP_STUDIES_SOURCE_DIR
+#define COMANIP_STUDIES_SOURCE_DIR "studies"
+#endif
+#ifndef COMANIP_STUDIES_INSTALL_REL
+#define COMANIP_STUDIES_INSTALL_REL "../share/comanip/studies"
+#endif
+
 namespace comanip::cli {
 
 void ConfigOptions::add_to(CLI::App& app, const std::string& default_scenario) {
@@ -12,12 +20,19 @@ void ConfigOptions::add_to(CLI::App& app, const std::string& default_scenario) {
       ->allow_extra_args(false);
 }
 
-Config ConfigOptions::build() const {
-  Config c = comanip::scenario(scenario);
-  if (!config_file.empty()) apply_toml_file(c, config_file);
-  for (const auto& a : assignments) apply_assignment(c, a);
-  c.validate();
-  return c;
+Config ConfigOptions::build() const { return configure(scenario, config_file, assignments); }
+
+std::filesystem::path studies_dir(const std::string& override_dir) {
+  namespace fs = std::filesystem;
+  if (!override_dir.empty()) return override_dir;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path() / COMANIP_STUDIES_INSTALL_REL;
+    if (fs::is_directory(installed, ec)) return fs::weakly_canonical(installed, ec);
+  }
+  if (fs::is_directory(COMANIP_STUDIES_SOURCE_DIR, ec)) return COMANIP_STUDIES_SOURCE_DIR;
+  return "studies";
 }
 
 }  // namespace comanip::cli

@@ -1,6 +1,7 @@
 #pragma once
 // What every subcommand shares: --scenario/--config/--set handling and errors.
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,5 +25,10 @@ struct ConfigOptions {
   /// Scenario defaults, then the TOML file, then each --set in order; validated.
   Config build() const;
 };
+
+/// Where the studies and plot scripts are: `override` if given; else, for an
+/// installed comanip, <prefix>/share/comanip/studies beside its bin/; else the
+/// source tree's studies/ this build was configured from; else ./studies.
+std::filesystem::path studies_dir(const std::string& override_dir = {});
 
 }  // namespace comanip::cli

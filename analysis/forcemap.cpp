@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <memory>
+#include <optional>
 
 #include "comanip/analysis/forcemap.hpp"
+#include "comanip/analysis/forcemap_config.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/model/coordination.hpp"
 #include "comanip/model/geometry.hpp"
@@ -88,36 +90,16 @@ Metadata base_metadata(const Config& c, const ForceMapSpec& s, const ForcemapOpt
   return m;
 }
 
-std::filesystem::path plot_script() {
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  for (const auto& p : {exe.parent_path() / "../../studies/forcemap.py", std::filesystem::path("studies/forcemap.py")})
-    if (!ec && std::filesystem::exists(p)) return std::filesystem::weakly_canonical(p);
-  return "studies/forcemap.py";
-}
-
 int run_forcemap(const ForcemapOptions& o) {
   const Config c = o.config.build();
-  ForceMapSpec s;
-  s.eps1 = parse_axis("--eps1-deg", o.eps1, rad(1.0));
-  s.eps2 = parse_axis("--eps2-deg", o.eps2, rad(1.0));
-  s.k_p1 = o.k_p1.empty() ? std::vector<double>{c.params.force.k_p1} : o.k_p1;
-  s.k_p2 = o.k_p2.empty() ? std::vector<double>{c.params.force.k_p2} : o.k_p2;
-  s.v_o = c.params.motion.v_o.value;
-  s.v_omega_hat = v_omega_hat(c.initial.d_hat, c.params.motion.phi_dot.value);
-  s.f_d = c.params.force.f_d;
-  if (!(std::isfinite(o.max_points) && o.max_points >= 1))
-    throw std::invalid_argument(fmt::format("--max-points must be >= 1, got {}", o.max_points));
-  s.max_points = static_cast<std::size_t>(std::min(o.max_points, 1e18));
-  s.validate();
-  const double K = o.kp_total > 0 ? o.kp_total : s.k_p1.front() + s.k_p2.front();
-  if (!(std::isfinite(o.kp_total) && o.kp_total >= 0))
-    throw std::invalid_argument(fmt::format("--kp-total must be finite and > 0, got {}", o.kp_total));
-  if (!(o.kp_min_fraction >= 0 && o.kp_min_fraction <= 0.5))
-    throw std::invalid_argument(fmt::format("--kp-min-fraction must lie in [0, 0.5], got {}", o.kp_min_fraction));
+  const ForceMapSpec s = forcemap_spec(c, o.eps1, o.eps2, o.k_p1, o.k_p2, o.max_points);
+  const GainSplitRange split = gain_split_range(s, o.kp_total, o.kp_min_fraction);
+  const double K = split.k_total;
 
   const std::string zs_path = sibling(o.out, "_zeroset.csv"), gs_path = sibling(o.out, "_gainsplit.csv");
-  AtomicFile map_file(o.out), zs_file(zs_path), gs_file(gs_path);  // fail before any work
+  AtomicFile map_file(o.out), gs_file(gs_path);  // fail before any work
+  std::optional<AtomicFile> zs_file;  // --no-zeroset: no zero sets, no OUT_zeroset.csv
+  if (!o.no_zeroset) zs_file.emplace(zs_path);
   const ForceMap m = compute_forcemap(s);
   Metadata meta = base_metadata(c, s, o);
 
@@ -161,7 +143,7 @@ int run_forcemap(const ForcemapOptions& o) {
   }
 
   // Gain split at fixed total K for each grid point.
-  const double k_min = o.kp_min_fraction * K;
+  const double k_min = split.k_min;
   meta.emplace_back("gainsplit.k_total", fmt::format("{}", K));
   meta.emplace_back("gainsplit.k_min", fmt::format("{}", k_min));
   meta.emplace_back("gainsplit.method", "closed form: e_f(k_p1) is a Moebius map, optimum at its root or an end point");
@@ -179,8 +161,8 @@ int run_forcemap(const ForcemapOptions& o) {
           }
     w.flush();
   }
-  {
-    RowWriter w(zs_file, meta, {"curve", "k_p1", "k_p2", "polyline", "closed", "point", "eps1", "eps2", "g", "excitation45"},
+  if (zs_file) {
+    RowWriter w(*zs_file, meta, {"curve", "k_p1", "k_p2", "polyline", "closed", "point", "eps1", "eps2", "g", "excitation45"},
                 {"", "m/(N s)", "m/(N s)", "", "", "", "rad", "rad", "N", "m/s"});
     for (std::size_t l = 0; l < lines.size(); ++l) {
       const auto& pl = lines[l];
@@ -219,11 +201,12 @@ int run_forcemap(const ForcemapOptions& o) {
              "the larger gain goes to the worse-estimate arm at {} of {} points (ties |e_f| < 1e-9 N and |eps1| = |eps2| excluded)\n",
              K, k_min, interior, s.eps1.n * s.eps2.n, to_worse, decided);
   map_file.commit();
-  zs_file.commit();
+  if (zs_file) zs_file->commit();
   gs_file.commit();
-  fmt::print(stderr, "comanip forcemap: {} points -> {}, {}, {}\n", s.points(), o.out, zs_path, gs_path);
+  fmt::print(stderr, "comanip forcemap: {} points -> {}, {}{}\n", s.points(), o.out, zs_file ? zs_path + ", " : "",
+             gs_path);
   if (o.plot) {
-    const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}'", plot_script().string(), o.out);
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}'", (studies_dir() / "forcemap.py").string(), o.out);
     fmt::print(stderr, "comanip forcemap: {}\n", cmd);
     if (std::system(cmd.c_str()) != 0) throw std::runtime_error("plot script failed: " + cmd);
   }
@@ -246,7 +229,7 @@ std::function<int()> add_forcemap(CLI::App& app) {
   sub->add_option("--max-points", o->max_points, "refuse grids with more points (memory guard)")->capture_default_str();
   sub->add_option("--out", o->out, "map CSV; _zeroset.csv and _gainsplit.csv are written beside it")
       ->capture_default_str();
-  sub->add_flag("--no-zeroset", o->no_zeroset, "skip the zero-set polylines");
+  sub->add_flag("--no-zeroset", o->no_zeroset, "skip the zero-set polylines (no OUT_zeroset.csv)");
   sub->add_flag("--plot", o->plot, "run studies/forcemap.py (/usr/bin/python3, matplotlib) on the CSVs");
   return [o] { return run_forcemap(*o); };
 }

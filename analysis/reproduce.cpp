@@ -25,14 +25,6 @@ struct ReproduceOptions {
   bool no_plots = false, list = false;
 };
 
-fs::path default_studies() {
-  std::error_code ec;
-  const auto exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec && fs::is_directory(exe.parent_path() / "../../studies"))
-    return fs::weakly_canonical(exe.parent_path() / "../../studies");
-  return "studies";
-}
-
 std::string quote(const std::string& s) {
   std::string q = "'";
   for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
@@ -65,7 +57,7 @@ std::string report(const std::vector<Section>& sections, double seconds) {
 }
 
 int run_reproduce(const ReproduceOptions& o) {
-  const fs::path dir = o.studies.empty() ? default_studies() : fs::path(o.studies);
+  const fs::path dir = studies_dir(o.studies);
   std::vector<std::string> files = studies::study_files(dir.string());
   if (!o.only.empty()) {
     std::vector<std::string> picked;
@@ -96,6 +88,7 @@ int run_reproduce(const ReproduceOptions& o) {
   }
   if (o.out.empty()) throw std::invalid_argument("--out DIR is required");
   fs::create_directories(o.out);
+  fmt::print(stderr, "comanip reproduce: {} stud{} from {}\n", files.size(), files.size() == 1 ? "y" : "ies", dir.string());
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   std::vector<Section> sections;
@@ -179,7 +172,7 @@ std::function<int()> add_reproduce(CLI::App& app) {
   auto o = std::make_shared<ReproduceOptions>();
   sub->add_option("--out", o->out, "output directory (created)");
   sub->add_option("--only", o->only, "run only this study (repeatable)");
-  sub->add_option("--studies", o->studies, "study directory (default: the source tree's studies/)");
+  sub->add_option("--studies", o->studies, "study directory (default: the installed share/comanip/studies, else the source tree's studies/)");
   sub->add_option("--python", o->python, "Python with matplotlib for the plot scripts")->capture_default_str();
   sub->add_option("--write-references", o->references, "also write downsampled regression references here (data)");
   sub->add_flag("--no-plots", o->no_plots, "skip the plot scripts");

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "comanip/analysis/progress.hpp"
 #include "comanip/analysis/roa.hpp"
 #include "comanip/integrate/batch.hpp"
 #include "comanip/io/csv.hpp"
@@ -265,19 +266,11 @@ int run_roa_cmd(const RoaOptions& o) {
     while (std::getline(in, line))
       if (!line.empty() && line[0] != '#' && line[0] != 'i' && parse_row(line, r)) summary.add(r);
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  auto last = t0;
+  ProgressClock clock;
   auto report = [&](long done) {
     std::fflush(f);
     ::fsync(::fileno(f));
-    const auto now = std::chrono::steady_clock::now();
-    if (std::chrono::duration<double>(now - last).count() < 2.0 && done < total) return;
-    last = now;
-    const double el = std::chrono::duration<double>(now - t0).count();
-    const double rate = static_cast<double>(done - first) / std::max(el, 1e-9);
-    fmt::print(stderr, "comanip roa: {}/{} ({:.1f} %), {:.0f} trajectories/s, ETA {:.0f} s\n", done, total,
-               100.0 * static_cast<double>(done) / static_cast<double>(total), rate,
-               static_cast<double>(total - done) / std::max(rate, 1e-9));
+    if (clock.due(done >= total)) fmt::print(stderr, "{}", roa_progress_line(done, first, total, clock.elapsed()));
   };
   fmt::print(stderr, "comanip roa: {} samples ({}) on {} process(es), certified level c* = {:.6g}, starting at {}\n",
              total, to_string(spec.sampler), ranks.size, cert.level, first);

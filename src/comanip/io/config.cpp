@@ -16,6 +16,20 @@ using Type = ConfigValue::Type;
 
 std::string num(double v) { return fmt::format("{}", v); }  // shortest round-trip form
 
+/// A value stored as user * scale (deg -> rad), printed in the user's unit: the
+/// shortest decimal y with y * scale == stored, which is what the user gave
+/// (30 for 30 deg, not 29.999999999999996) and reads back through --set to the
+/// same double; the plain quotient if no decimal of up to 17 digits does.
+std::string scaled_num(double stored, double scale) {
+  const double x = stored / scale;
+  if (scale == 1.0 || !std::isfinite(x)) return num(x);
+  for (int digits = 1; digits <= 17; ++digits) {
+    const double y = std::stod(fmt::format("{:.{}g}", x, digits));
+    if (y * scale == stored) return num(y);
+  }
+  return num(x);
+}
+
 double parse_number(const std::string& key, const std::string& s) {
   double v = 0;
   const char* b = s.data();
@@ -30,7 +44,7 @@ template <class Get>
 ConfigKey number_key(std::string name, std::string unit, std::string desc, Get ref, double scale = 1.0) {
   return {name, unit, desc, Type::number,
           [ref, scale](Config& c, const ConfigValue& v) { ref(c) = v.number * scale; },
-          [ref, scale](const Config& c) { return num(ref(const_cast<Config&>(c)) / scale); }};
+          [ref, scale](const Config& c) { return scaled_num(ref(const_cast<Config&>(c)), scale); }};
 }
 
 template <class Get>

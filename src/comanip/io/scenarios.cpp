@@ -70,4 +70,13 @@ Config scenario(const std::string& name) {
   return c;
 }
 
+Config configure(const std::string& scenario_name, const std::string& config_file,
+                 const std::vector<std::string>& assignments) {
+  Config c = scenario(scenario_name);
+  if (!config_file.empty()) apply_toml_file(c, config_file);
+  for (const auto& a : assignments) apply_assignment(c, a);
+  c.validate();
+  return c;
+}
+
 }  // namespace comanip
