@@ -5,9 +5,11 @@ option(COMANIP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COMANIP_WERROR "Treat warnings as errors" OFF)
 option(COMANIP_MPI "Build comanip roa with MPI (OpenMPI) to shard sweeps across processes" OFF)
 option(COMANIP_BUILD_BENCH "Build the Google Benchmark programs under bench/" OFF)
+option(COMANIP_PYTHON "Build the Python module comanip (pybind11; python/)" ON)
 option(COMANIP_FUZZ "Build the libFuzzer targets under fuzz/ (clang; on in the asan preset)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+include(GNUInstallDirs)
 
 # Every dependency comes from a Debian 12 package; a missing one stops the
 # configure step with the package to install (scripts/install-deps.sh).
@@ -55,6 +57,10 @@ configure_file(src/comanip/version.hpp.in ${CMAKE_BINARY_DIR}/generated/comanip/
 
 add_subdirectory(src)
 add_subdirectory(analysis)
+if(COMANIP_PYTHON)
+  add_subdirectory(python)
+endif()
+include(cmake/install.cmake)  # cmake --install: program, studies, library, headers, CMake package
 if(COMANIP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -5,6 +5,11 @@ file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM cli_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(comanip_commands STATIC ${cli_sources})
 target_link_libraries(comanip_commands PUBLIC comanip::comanip CLI11::CLI11 PRIVATE comanip_warnings)
+# Where `comanip reproduce` and `forcemap --plot` find the studies (analysis/common.cpp):
+# installed beside bin/, else this source tree.
+file(RELATIVE_PATH studies_rel ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/comanip/studies)
+target_compile_definitions(comanip_commands PRIVATE COMANIP_STUDIES_SOURCE_DIR="${PROJECT_SOURCE_DIR}/studies"
+                                                   COMANIP_STUDIES_INSTALL_REL="${studies_rel}")
 if(COMANIP_MPI)
   target_link_libraries(comanip_commands PUBLIC MPI::MPI_CXX)
   target_compile_definitions(comanip_commands PRIVATE COMANIP_WITH_MPI)

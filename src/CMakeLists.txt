@@ -1,13 +1,18 @@
 file(GLOB_RECURSE comanip_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/comanip/*.cpp)
 add_library(comanip ${comanip_sources})
 add_library(comanip::comanip ALIAS comanip)
-target_include_directories(comanip PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(comanip PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                          $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Position-independent so that the Python module (python/) can link it into a shared object.
+set_target_properties(comanip PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME comanip)
+target_compile_options(comanip PRIVATE $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
 target_compile_features(comanip PUBLIC cxx_std_20)
 target_link_libraries(comanip
   PUBLIC Eigen3::Eigen Boost::headers fmt::fmt
          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunnonlinsolfixedpoint_shared
-  PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_warnings)
+  PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX $<BUILD_INTERFACE:comanip_warnings>)
 # The SIMD lanes (integrate/batch.hpp): AVX2 + FMA, and AVX-512, in these files
 # only, chosen at run time by batch::best_kernel(); pow from glibc's libmvec.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
