@@ -17,6 +17,7 @@ packages=(
   libopenmpi-dev openmpi-bin  # MPI build option
   python3 python3-matplotlib python3-numpy  # plots
   python3-scipy          # bench/peers.py: SciPy peers of the benchmarks
+  python3-dev pybind11-dev python3-pybind11 python3-pytest  # the Python module (python/) and its tests (tests/python/)
   clang libclang-rt-14-dev libomp-dev  # fuzz/ (scripts/fuzz.sh): clang, its libFuzzer runtime and OpenMP
 )
 

@@ -25,3 +25,46 @@ foreach(dir model integrate io cli analysis)
     add_dependencies(${dir}_tests comanip_cli)
   endif()
 endforeach()
+
+# The Python module's tests (pytest, tests/python/), one ctest per file. Under
+# AddressSanitizer (the asan preset) the module needs the ASan runtime loaded
+# first into the uninstrumented interpreter: LD_PRELOAD of clang's shared
+# runtime (which carries UBSan's handlers too), leak checking off (CPython's
+# own allocations at exit are not ours); the CLI the tests start is linked
+# with the static runtime and gets no LD_PRELOAD (tests/python/conftest.py).
+if(COMANIP_PYTHON)
+  set(python_test_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PYTHONDONTWRITEBYTECODE=1"
+                      "COMANIP_BINARY=$<TARGET_FILE:comanip_cli>")
+  set(python_tests ON)
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-x86_64.so
+                    OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(EXISTS "${asan_runtime}")
+      list(APPEND python_test_env "LD_PRELOAD=${asan_runtime}" "COMANIP_PRELOAD=${asan_runtime}"
+                                  "ASAN_OPTIONS=detect_leaks=0")
+    else()
+      message(STATUS "Python tests skipped: no shared ASan runtime (libclang_rt.asan-x86_64.so) to preload")
+      set(python_tests OFF)
+    endif()
+  endif()
+  if(python_tests)
+    foreach(name simulate errors roa tune_forcemap)
+      add_test(NAME Python.${name}
+               COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                       ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${name}.py)
+      set_tests_properties(Python.${name} PROPERTIES ENVIRONMENT "${python_test_env}" TIMEOUT 600)
+    endforeach()
+  endif()
+endif()
+
+# Install to a temporary prefix, build a user's project against it, run the
+# installed program from elsewhere (tests/install/check.sh; no second library build).
+set(installed_python_dir "")
+if(COMANIP_PYTHON AND python_tests)
+  set(installed_python_dir ${COMANIP_PYTHON_INSTALL_DIR})
+endif()
+add_test(NAME Install.PrefixExampleAndReproduce
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
+                 ${CMAKE_CXX_COMPILER} "${CMAKE_CXX_FLAGS}" "${CMAKE_CXX_COMPILER_LAUNCHER}"
+                 "${installed_python_dir}" "${Python3_EXECUTABLE}")
+set_tests_properties(Install.PrefixExampleAndReproduce PROPERTIES TIMEOUT 600 ENVIRONMENT "COMANIP_PRELOAD=${asan_runtime}")
