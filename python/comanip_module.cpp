@@ -65,7 +65,8 @@ std::vector<std::string> assignments(const py::object& set) {
     const std::string key = py::str(k);
     std::string text;
     if (py::isinstance<py::bool_>(v)) text = v.cast<bool>() ? "true" : "false";
-    else if (py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v)) text = py::repr(py::float_(py::reinterpret_borrow<py::object>(v)));
+    else if (py::isinstance<py::int_>(v)) text = py::str(v);  // as typed: 5, not 5.0
+    else if (py::isinstance<py::float_>(v)) text = py::repr(v);  // shortest round-trip: the same double
     else if (py::isinstance<py::str>(v)) text = v.cast<std::string>();
     else throw py::type_error(fmt::format("set['{}'] must be a number, bool or str", key));
     out.push_back(key + "=" + text);
@@ -237,9 +238,13 @@ py::dict run_roa(const std::string& scenario, const py::object& config, const py
   spec.ideal_sensing = ideal_sensing;
   spec.lanes = lanes;
   spec.backend = c.backend;
+  struct TeamSize {  // this Python thread's OpenMP team size for the sweep, restored afterwards
+    int saved = omp_get_max_threads();
+    ~TeamSize() { omp_set_num_threads(saved); }
+  } team;
   if (threads) {
     if (*threads < 1) throw std::invalid_argument(fmt::format("threads must be >= 1, got {}", *threads));
-    omp_set_num_threads(*threads);  // this Python thread's OpenMP team size, before the sweep sizes its workers
+    omp_set_num_threads(*threads);  // before the sweep sizes its workers
   }
   std::optional<RoaSweep> sweep;
   {

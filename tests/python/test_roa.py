@@ -103,14 +103,16 @@ def test_ctrl_c_raises_keyboard_interrupt_and_leaves_no_file(tmp_path):
     p = subprocess.Popen([sys.executable, "-c", script], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, env=dict(os.environ, PYTHONPATH=os.path.dirname(comanip.__file__)))
     assert p.stdout.readline().strip() == "ready"
-    time.sleep(1.5)  # inside the sweep
+    first = p.stderr.readline()  # progress=True: the CLI's first line, once c* is known and the sweep starts
+    assert first.startswith("comanip roa: 1000000 samples (sobol)"), first
+    time.sleep(0.5)  # inside the sweep
     sent = time.perf_counter()
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=30)
+    line = p.stdout.readline()  # printed by the child's `except KeyboardInterrupt`
     latency = time.perf_counter() - sent
+    out, err = p.communicate(timeout=60)
     print(f"KeyboardInterrupt {latency:.2f} s after SIGINT")
-    assert p.returncode == 0, out + err
-    assert out.startswith("interrupted"), out + err
+    assert p.returncode == 0, line + out + err
+    assert line.startswith("interrupted"), line + out + err
     assert latency < 1.0
-    assert "comanip roa: 1000000 samples (sobol)" in err  # progress=True prints the CLI's lines
     assert list(tmp_path.iterdir()) == []
