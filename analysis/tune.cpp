@@ -25,7 +25,7 @@ struct TuneOptions {
   std::string free = "k_eps1,k_eps2,k_delta";
   std::vector<std::string> bounds, grid;
   std::string robust_d, robust_ratio;
-  bool no_certified = false, no_validate = false, quiet = false;
+  bool no_certified = false, no_play = false, no_validate = false, quiet = false;
   std::string out = "tune.csv";
 };
 
@@ -131,7 +131,12 @@ Metadata header(const Config& c, const TuneSpec& s, const TuneOptions& o, const 
              {"tune.penalty_weight", fmt::format("{}", s.penalty_weight)},
              {"tune.failure_penalty", fmt::format("{}", s.failure_penalty)},
              {"tune.robust_d", join(s.robust_d)}, {"tune.robust_ratio", join(s.robust_ratio)},
-             {"tune.xtol_rel", fmt::format("{}", s.xtol_rel)}};
+             {"tune.xtol_rel", fmt::format("{}", s.xtol_rel)}, {"tune.objective", s.objective},
+             {"tune.realisations", std::to_string(s.realisations)}, {"tune.noise_seed", std::to_string(s.noise_seed)},
+             {"tune.quantile", fmt::format("{}", s.quantile)}, {"tune.play", s.play ? "true" : "false"},
+             {"tune.margin", fmt::format("{}", s.margin)}, {"tune.margin_eval", fmt::format("{}", s.margin_eval)},
+             {"tune.margin_points", std::to_string(s.margin_points)},
+             {"tune.sensitivity_step", fmt::format("{}", s.sensitivity_step)}};
   for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
   return m;
 }
@@ -146,14 +151,15 @@ Table evals_table(const std::vector<TuneEval>& evals) {
   Table t;
   t.columns = {"index", "start", "k_eps1", "k_eps2", "k_delta", "k_p", "excitation", "objective", "merit", "t2",
                "soft", "iae", "rms_eps", "peak_df", "peak_speed", "g_force", "g_speed", "g_certified", "feasible",
-               "failed"};
+               "failed", "excursions"};
   t.units = {"", "", "1/s", "1/s", "", "m/(N s)", "rad/s", "s", "s", "s", "s", "", "rad", "N", "m/s", "", "", "", "",
-             ""};
+             "", ""};
   for (const auto& e : evals) {
     const auto& m = e.m;
     for (double v : {static_cast<double>(e.index), static_cast<double>(e.start), e.gains[0], e.gains[1], e.gains[2],
                      e.gains[3], e.gains[4], m.objective, e.merit, m.t2, m.soft, m.iae, m.rms_eps, m.peak_df,
-                     m.peak_speed, m.g_force, m.g_speed, m.g_certified, e.feasible ? 1.0 : 0.0, m.failed ? 1.0 : 0.0})
+                     m.peak_speed, m.g_force, m.g_speed, m.g_certified, e.feasible ? 1.0 : 0.0, m.failed ? 1.0 : 0.0,
+                     static_cast<double>(m.excursions)})
       t.data.push_back(v);
   }
   return t;
@@ -189,6 +195,7 @@ int run_tune_cmd(TuneOptions o) {
   if (!o.robust_d.empty()) s.robust_d = number_list("--robust-d", o.robust_d);
   if (!o.robust_ratio.empty()) s.robust_ratio = number_list("--robust-ratio", o.robust_ratio);
   s.certified = !o.no_certified;
+  s.play = !o.no_play;
   s.validate();
   const bool sweep = !o.grid.empty();
   const std::vector<GainValues> points = sweep ? build_grid(o.grid, gains_of(c.params), s.tie_k_eps) : std::vector<GainValues>{};
@@ -248,18 +255,30 @@ int run_tune_cmd(TuneOptions o) {
   // Best gains, re-validated next to the config's own gains.
   const GainValues base = gains_of(c.params);
   Table best;
-  best.columns = {"k_eps1", "k_eps2", "k_delta", "k_p", "excitation", "t2", "peak_df", "d_hat_end"};
-  best.units = {"1/s", "1/s", "", "m/(N s)", "rad/s", "s", "N", "m"};
+  best.columns = {"k_eps1", "k_eps2", "k_delta", "k_p", "excitation", "t2", "peak_df", "d_hat_end", "margin",
+                  "t2_margin_worst", "objective_margin_worst", "worst_k_eps1", "worst_k_eps2", "worst_k_delta",
+                  "sens_t2_k_eps1", "sens_t2_k_eps2", "sens_t2_k_delta"};
+  best.units = {"1/s", "1/s", "", "m/(N s)", "rad/s", "s", "N", "m", "", "s", "s", "1/s", "1/s", "", "s", "s", "s"};
   struct Row {
     std::string label, model, status;
     GainValues g;
     double t2, df, dh;
+    GainMargin margin;
   };
+  GainMargin none;
+  none.margin = none.t2 = none.t2_worst = none.objective_worst = std::nan("");
+  none.worst.fill(std::nan(""));
+  none.sensitivity.fill(std::nan(""));
   std::vector<Row> rows;
   auto add_rows = [&](const std::string& label, const GainValues& g, const TuneMeasures* m) {
-    if (m) rows.push_back({label, "search", m->status, g, m->t2, m->peak_df, std::nan("")});
+    if (m) {
+      if (!o.quiet) fmt::print(stderr, "comanip tune: margin of the best gains (+-{} %)\n", 100 * s.margin_eval);
+      GainMargin gm = s.margin_eval > 0 ? gain_margin(c.params, c.initial, c.integrator, s, g) : none;
+      rows.push_back({label, "search", m->status, g, m->t2, m->peak_df, std::nan(""), gm});
+    }
     if (o.no_validate) return;
-    for (const auto& k : validate_gains(c, g, s.tol)) rows.push_back({label, k.model, k.status, g, k.t2, k.peak_df, k.d_hat_end});
+    for (const auto& k : validate_gains(c, g, s.tol))
+      rows.push_back({label, k.model, k.status, g, k.t2, k.peak_df, k.d_hat_end, none});
   };
   if (!res.evals.empty()) add_rows("best", res.best.gains, &res.best.m);  // else there is no best
   add_rows("config", base, nullptr);
@@ -273,9 +292,14 @@ int run_tune_cmd(TuneOptions o) {
                                         "full: the config's d and d_hat(0); experiment: 1 kHz emulation with 125 Hz "
                                         "low-pass, 0.05 N noise, 8 ms delay, seed 1 (peak_df: max |f + f^d|)");
   std::string text = to_csv(bmeta, head);
-  for (const auto& r : rows)
-    text += fmt::format("{},{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{}\n", r.label, r.model,
-                        r.g[0], r.g[1], r.g[2], r.g[3], r.g[4], r.t2, r.df, r.dh, r.status);
+  for (const auto& r : rows) {
+    const GainMargin& gm = r.margin;
+    text += fmt::format("{},{},", r.label, r.model);
+    for (double v : {r.g[0], r.g[1], r.g[2], r.g[3], r.g[4], r.t2, r.df, r.dh, gm.margin, gm.t2_worst, gm.objective_worst,
+                     gm.worst[0], gm.worst[1], gm.worst[2], gm.sensitivity[0], gm.sensitivity[1], gm.sensitivity[2]})
+      text += fmt::format("{:.10g},", v);
+    text += r.status + "\n";
+  }
   best_file.write(text);
 
   eval_file.commit();
@@ -296,6 +320,14 @@ int run_tune_cmd(TuneOptions o) {
              b.gains[0], b.gains[1], b.gains[2], b.gains[3], b.gains[4]);
   fmt::print("  J = {:.4g} s, T_2 = {}, peak |df| = {:.4g} N, peak speed = {:.4g} m/s, g_certified = {:.3g}\n",
              b.m.objective, fmt_s(b.m.t2), b.m.peak_df, b.m.peak_speed, b.m.g_certified);
+  if (!rows.empty() && rows.front().model == "search" && std::isfinite(rows.front().margin.margin)) {
+    const GainMargin& gm = rows.front().margin;
+    fmt::print("  gain margin +-{:g} % ({} points{}): worst T_2 = {} at k_eps1 = {:.5g}, k_eps2 = {:.5g}, k_delta = {:.5g}; "
+               "dT_2/(dg/g) = {:.3g}, {:.3g}, {:.3g} s (central difference, h = {:g})\n",
+               100 * gm.margin, gm.points, gm.failed ? fmt::format(", {} failed", gm.failed) : std::string(),
+               fmt_s(gm.t2_worst), gm.worst[0], gm.worst[1], gm.worst[2], gm.sensitivity[0], gm.sensitivity[1],
+               gm.sensitivity[2], s.sensitivity_step);
+  }
   if (!o.no_validate) {
     fmt::print("  re-validation (T_2, peak |df|, d_hat at the horizon):\n");
     for (const auto& r : rows)
@@ -333,6 +365,24 @@ std::function<int()> add_tune(CLI::App& app) {
   sub->add_option("--tol", s.tol, "convergence band: |d_hat - d| <= tol d")->capture_default_str();
   sub->add_option("--robust-d", o->robust_d, "robust mode: true distances [m], comma-separated (worst case)");
   sub->add_option("--robust-ratio", o->robust_ratio, "robust mode: d_hat(0)/d ratios, comma-separated (worst case)");
+  sub->add_option("--objective", s.objective,
+                  "continuous (reduced model (39)) | emulation (1 kHz experiment emulation: low-pass, noise, delay, play)")
+      ->capture_default_str();
+  sub->add_option("--realisations", s.realisations, "emulation: noise realisations (seeds noise-seed, noise-seed + 1, ...)")
+      ->capture_default_str();
+  sub->add_option("--noise-seed", s.noise_seed, "emulation: seed of the first noise realisation")->capture_default_str();
+  sub->add_option("--quantile", s.quantile, "emulation: T_2 and J over the realisations at this quantile (1: the worst)")
+      ->capture_default_str();
+  sub->add_flag("--no-play", o->no_play, "emulation: no play at the grasps");
+  sub->add_option("--margin", s.margin,
+                  "optimise the worst case over k_eps1, k_eps2, k_delta each times (1 +- margin) (0: nominal)")
+      ->capture_default_str();
+  sub->add_option("--margin-eval", s.margin_eval, "report T_2's worst case for the best gains each times (1 +- this) (0: off)")
+      ->capture_default_str();
+  sub->add_option("--margin-points", s.margin_points, "points per gain of the margin grid (2: the 2^3 corners only)")
+      ->capture_default_str();
+  sub->add_option("--sensitivity-step", s.sensitivity_step, "relative step of the central-difference sensitivity of T_2")
+      ->capture_default_str();
   sub->add_flag("--no-certified", o->no_certified, "do not require the start inside the certified set V_w < c*");
   sub->add_flag("--no-validate", o->no_validate, "skip the re-validation on the reduced, full and experiment models");
   sub->add_flag("--quiet", o->quiet, "no progress on stderr");

@@ -144,6 +144,18 @@ void TuneSpec::validate() const {
   positive("tune.penalty_weight", penalty_weight);
   positive("tune.failure_penalty", failure_penalty);
   positive("tune.xtol_rel", xtol_rel);
+  if (objective != "continuous" && objective != "emulation")
+    throw std::invalid_argument(fmt::format("unknown objective '{}' (known: continuous, emulation)", objective));
+  if (realisations < 1 || realisations > 1000)
+    throw std::invalid_argument(fmt::format("tune.realisations must be in 1..1000, got {}", realisations));
+  if (!(quantile > 0 && quantile <= 1)) throw std::invalid_argument(fmt::format("tune.quantile must be in (0, 1], got {}", quantile));
+  if (!(margin >= 0 && margin < 1)) throw std::invalid_argument(fmt::format("tune.margin must be in [0, 1), got {}", margin));
+  if (!(margin_eval >= 0 && margin_eval < 1))
+    throw std::invalid_argument(fmt::format("tune.margin_eval must be in [0, 1), got {}", margin_eval));
+  if (margin_points < 2 || margin_points > 9)
+    throw std::invalid_argument(fmt::format("tune.margin_points must be in 2..9, got {}", margin_points));
+  if (!(sensitivity_step > 0 && sensitivity_step < 1))
+    throw std::invalid_argument(fmt::format("tune.sensitivity_step must be in (0, 1), got {}", sensitivity_step));
   for (double d : robust_d) positive("tune.robust_d", d);
   for (double r : robust_ratio) positive("tune.robust_ratio", r);
 }
@@ -156,6 +168,45 @@ double time_within_for_good(const std::vector<double>& t, const std::vector<doub
   if (last_out < 0) return t.front();
   if (last_out == static_cast<long>(t.size()) - 1) return inf;
   return t[static_cast<std::size_t>(last_out)];
+}
+
+long band_excursions(const std::vector<double>& rel_err, double tol) {
+  long n = 0;
+  bool out = false;
+  for (double r : rel_err) {
+    const bool o = !(r <= tol);
+    n += o && !out;
+    out = o;
+  }
+  return n;
+}
+
+double nearest_rank(std::vector<double> v, double q) {
+  if (v.empty() || !(q > 0 && q <= 1)) throw std::invalid_argument(fmt::format("nearest_rank: q must be in (0, 1] for a non-empty list, got {}", q));
+  std::sort(v.begin(), v.end(), [](double a, double b) { return a < b || (std::isnan(b) && !std::isnan(a)); });
+  const auto n = static_cast<double>(v.size());
+  const auto k = static_cast<std::size_t>(std::max(1.0, std::ceil(q * n - 1e-9 * n)));  // the rank; q n may round up
+  return v[std::min(k, v.size()) - 1];
+}
+
+std::vector<std::array<double, 3>> margin_factors(double margin, int points) {
+  if (!(margin >= 0 && margin < 1) || points < 2)
+    throw std::invalid_argument(fmt::format("margin_factors: margin must be in [0, 1) and points >= 2, got {}, {}", margin, points));
+  if (margin == 0) return {{1.0, 1.0, 1.0}};
+  std::vector<double> axis;
+  for (int k = 0; k < points; ++k) axis.push_back(1.0 - margin + 2.0 * margin * k / (points - 1));
+  axis.back() = 1.0 + margin;  // exactly the corner
+  std::vector<std::array<double, 3>> f;
+  for (double a : axis)
+    for (double b : axis)
+      for (double c : axis) f.push_back({a, b, c});
+  return f;
+}
+
+GainValues perturbed(const GainValues& g, const std::array<double, 3>& f) {
+  GainValues p = g;
+  for (int i = 0; i < 3; ++i) p[i] *= f[i];
+  return p;
 }
 
 double merit_of(const TuneMeasures& m, const TuneSpec& spec, double horizon) {
@@ -174,6 +225,9 @@ struct TuneEvaluator::Impl {
   std::vector<Scenario> scenarios;
   std::vector<double> distances;            // the distinct true d, in first-seen order
   std::vector<std::size_t> distance_of;     // scenario -> index into distances
+  std::vector<std::array<double, 3>> factors;  // the margin grid ({1, 1, 1} without a margin)
+  bool emulated() const { return spec.objective == "emulation"; }
+  int realisations() const { return emulated() ? spec.realisations : 1; }
   bool needs_certified(const ModelParams& p) const {
     return spec.certified && p.adapt.active(0.0) && !std::isfinite(p.adapt.t_off);
   }
@@ -187,6 +241,165 @@ struct TuneEvaluator::Impl {
     } catch (const std::exception&) {
       return 0.0;  // the scenario run reports the invalid gains
     }
+  }
+  ExperimentOptions emulation(int r) const {
+    ExperimentOptions e;
+    e.lowpass = e.noise = e.delay = true;
+    e.backlash = spec.play;
+    e.seed = spec.noise_seed + static_cast<std::uint64_t>(r);
+    return e;
+  }
+  /// T_2, T_soft, J, IAE, rms eps from a run's output series (m's peaks already set).
+  void finish(TuneMeasures& m, const std::vector<double>& ts, const std::vector<double>& rel, double sum_eps2) const {
+    const double T = opt.horizon;
+    m.t2 = time_within_for_good(ts, rel, spec.tol);
+    m.excursions = band_excursions(rel, spec.tol);
+    // T_soft: suffix maximum of the smoothed indicator, trapezoid rule.
+    const std::size_t n = ts.size();
+    std::vector<double> ind(n);
+    double run_max = 0;
+    for (std::size_t i = n; i-- > 0;) {
+      run_max = std::max(run_max, logistic((rel[i] / spec.tol - 1) / spec.softness));
+      ind[i] = run_max;
+    }
+    double soft = 0, iae = 0;
+    for (std::size_t i = 1; i < n; ++i) {
+      const double h = ts[i] - ts[i - 1];
+      soft += 0.5 * h * (ind[i] + ind[i - 1]);
+      iae += 0.5 * h * (rel[i] + rel[i - 1]);
+    }
+    m.soft = soft;
+    m.iae = iae / T;
+    m.rms_eps = n ? std::sqrt(sum_eps2 / static_cast<double>(n)) : 0;
+    const double r_end = n ? rel.back() / spec.tol : 0;
+    // Capped below the failure penalty, so a run that fails always ranks below one that does not.
+    m.objective = std::min(soft + T * std::log1p(std::max(0.0, r_end - 1)), 0.999 * spec.failure_penalty * T);
+    if (!std::isfinite(m.objective)) {
+      m.failed = true;
+      m.status = "non_finite";
+      m.reason = "objective not finite";
+      m.objective = spec.failure_penalty * T * 2;
+    }
+  }
+  void fail(TuneMeasures& m, const std::string& status, const std::string& reason, double t_end) const {
+    const double T = opt.horizon;
+    m.failed = true;
+    m.status = status;
+    m.reason = reason;
+    m.t2 = inf;
+    m.soft = T;
+    m.objective = spec.failure_penalty * T * (1 + std::clamp((T - t_end) / T, 0.0, 1.0));
+  }
+  void constraints(TuneMeasures& m, const ModelParams& p, const Initial& ini, double d, double level) const {
+    if (!std::isfinite(m.peak_df)) m.peak_df = g_cap * spec.max_df;
+    if (!std::isfinite(m.peak_speed)) m.peak_speed = g_cap * spec.max_speed;
+    m.g_force = clamp_g(m.peak_df / spec.max_df - 1);
+    m.g_speed = clamp_g(m.peak_speed / spec.max_speed - 1);
+    if (needs_certified(p) && level > 0)
+      m.g_certified = clamp_g(lyapunov(ini.eps1, ini.eps2, 1.0 / ini.d_hat, 1.0 / d, p.adapt.k_delta) / level - 1);
+  }
+  /// One run of scenario sc at gains g: (39) on stepper `slot`, or emulation realisation r.
+  TuneMeasures run_one(const GainValues& g, const Scenario& sc, int slot, double level, int r) const {
+    const double T = opt.horizon;
+    TuneMeasures m;
+    try {
+      for (int i = 0; i < n_gains; ++i)
+        if (!std::isfinite(g[i]) || !(g[i] > 0))
+          throw std::invalid_argument(fmt::format("{} = {} is not a finite positive gain", to_string(static_cast<Gain>(i)), g[i]));
+      ModelParams p = with_gains(base, g);
+      p.plant.d = sc.d;
+      p.validate();
+      Initial ini = initial;
+      ini.d_hat = sc.d_hat0;
+      ini.validate();
+      std::vector<double> ts, rel;
+      ts.reserve(static_cast<std::size_t>(T / opt.dt_out) + 4);
+      rel.reserve(ts.capacity());
+      double sum_eps2 = 0;
+      if (!emulated()) {
+        const ReducedModel model(p);
+        auto observe = [&](double t, const ReducedModel::State& x) {
+          const auto e = model.errors(t, x);
+          const auto ft = force_terms(e, p.force, p.variants.force);
+          m.peak_df = std::max({m.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
+          const double s1 = std::hypot(e.v_o - e.v_omega_hat, p.force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
+          const double s2 = std::hypot(e.v_o + e.v_omega_hat, p.force.k_p2 * ft.df2);
+          m.peak_speed = std::max({m.peak_speed, s1, s2});
+          ts.push_back(t);
+          rel.push_back(std::abs(1.0 / x[ReducedModel::delta_hat] - sc.d) / sc.d);
+          sum_eps2 += 0.5 * (x[0] * x[0] + x[1] * x[1]);
+        };
+        auto& stepper = *steppers.at(static_cast<std::size_t>(slot));
+        const auto res = run(model, stepper, ReducedModel::initial_state(ini), opt, observe);
+        constraints(m, p, ini, sc.d, level);
+        if (!res.ok()) {
+          fail(m, to_string(res.status), res.message, res.t_end);
+          return m;
+        }
+      } else {
+        const ExperimentRun e = run_experiment(p, ini, emulation(r), T, opt.dt_out);
+        const std::size_t nc = e.columns.size();  // t, eps1, eps2, d_hat, delta_hat, f, ...
+        for (std::size_t row = 0; (row + 1) * nc <= e.data.size(); ++row) {
+          const double* x = &e.data[row * nc];
+          const double t = x[0], df = std::abs(x[5] + p.force.f_d);  // validate_gains' df proxy
+          const double v_w = v_omega_hat<double>(x[3], p.motion.phi_dot(t)), v_o = p.motion.v_o(t);  // (17)
+          m.peak_df = std::max(m.peak_df, df);
+          m.peak_speed = std::max({m.peak_speed, std::hypot(v_o - v_w, p.force.k_p1 * df), std::hypot(v_o + v_w, p.force.k_p2 * df)});
+          ts.push_back(t);
+          rel.push_back(std::abs(x[3] - sc.d) / sc.d);
+          sum_eps2 += 0.5 * (x[1] * x[1] + x[2] * x[2]);
+        }
+        constraints(m, p, ini, sc.d, level);
+        if (e.status != Status::completed) {
+          fail(m, to_string(e.status), e.message, e.t_end);
+          return m;
+        }
+      }
+      finish(m, ts, rel, sum_eps2);
+    } catch (const std::exception& e) {
+      fail(m, "invalid", e.what(), 0.0);
+      m.g_force = clamp_g(m.peak_df / spec.max_df - 1);
+      m.g_speed = clamp_g(m.peak_speed / spec.max_speed - 1);
+    }
+    return m;
+  }
+  /// The realisations of one scenario combined: T_2, T_soft, J, IAE, rms eps at the quantile,
+  /// peaks, constraints and excursions at their maxima; a failed realisation fails the scenario.
+  TuneMeasures combine_realisations(const std::vector<TuneMeasures>& each) const {
+    if (each.size() == 1) return each.front();
+    TuneMeasures w = each.front();
+    std::vector<double> t2, soft, obj, iae, rms;
+    for (std::size_t r = 0; r < each.size(); ++r) {
+      const auto& m = each[r];
+      t2.push_back(m.t2);
+      soft.push_back(m.soft);
+      obj.push_back(m.objective);
+      iae.push_back(m.iae);
+      rms.push_back(m.rms_eps);
+      w.peak_df = std::max(w.peak_df, m.peak_df);
+      w.peak_speed = std::max(w.peak_speed, m.peak_speed);
+      w.g_force = std::max(w.g_force, m.g_force);
+      w.g_speed = std::max(w.g_speed, m.g_speed);
+      w.g_certified = std::max(w.g_certified, m.g_certified);
+      w.excursions = std::max(w.excursions, m.excursions);
+      if (m.failed && (!w.failed || r == 0)) {
+        w.failed = true;
+        w.status = m.status;
+        w.reason = fmt::format("realisation {} (seed {}): {}", r, spec.noise_seed + r, m.reason);
+      }
+    }
+    if (w.failed) {
+      w.t2 = inf;
+      w.soft = *std::max_element(soft.begin(), soft.end());
+      w.objective = *std::max_element(obj.begin(), obj.end());
+    } else {
+      w.t2 = nearest_rank(t2, spec.quantile);
+      w.soft = nearest_rank(soft, spec.quantile);
+      w.objective = nearest_rank(obj, spec.quantile);
+    }
+    w.iae = nearest_rank(iae, spec.quantile);
+    w.rms_eps = nearest_rank(rms, spec.quantile);
+    return w;
   }
   std::vector<std::unique_ptr<CvodeStepper<ReducedModel>>> steppers;  // one per thread
 };
@@ -202,6 +415,7 @@ TuneEvaluator::TuneEvaluator(const ModelParams& base, const Initial& initial, co
   impl_->initial = initial;
   impl_->opt = opt;
   impl_->spec = spec;
+  impl_->factors = margin_factors(spec.margin, spec.margin_points);
   const std::vector<double> ds = spec.robust_d.empty() ? std::vector<double>{base.plant.d} : spec.robust_d;
   for (double d : ds) {
     if (spec.robust_ratio.empty()) {
@@ -223,126 +437,60 @@ TuneEvaluator::~TuneEvaluator() = default;
 
 std::size_t TuneEvaluator::n_scenarios() const { return impl_->scenarios.size(); }
 
+ExperimentOptions TuneEvaluator::emulation(int r) const { return impl_->emulation(r); }
+
 TuneMeasures TuneEvaluator::evaluate_scenario(const GainValues& g, std::size_t k, int slot) {
   return evaluate_scenario(g, k, slot, impl_->certified_level(g, impl_->scenarios.at(k).d));
 }
 
 TuneMeasures TuneEvaluator::evaluate_scenario(const GainValues& g, std::size_t k, int slot, double level) {
   const Impl& s = *impl_;
-  const Scenario sc = s.scenarios.at(k);
-  const double T = s.opt.horizon;
-  TuneMeasures m;
-  try {
-    for (int i = 0; i < n_gains; ++i)
-      if (!std::isfinite(g[i]) || !(g[i] > 0))
-        throw std::invalid_argument(fmt::format("{} = {} is not a finite positive gain", to_string(static_cast<Gain>(i)), g[i]));
-    ModelParams p = with_gains(s.base, g);
-    p.plant.d = sc.d;
-    p.validate();
-    Initial ini = s.initial;
-    ini.d_hat = sc.d_hat0;
-    ini.validate();
-    const ReducedModel model(p);
-    const double delta = 1.0 / sc.d;
-    std::vector<double> ts, rel;
-    ts.reserve(static_cast<std::size_t>(T / s.opt.dt_out) + 4);
-    rel.reserve(ts.capacity());
-    double sum_eps2 = 0;
-    auto observe = [&](double t, const ReducedModel::State& x) {
-      const auto e = model.errors(t, x);
-      const auto ft = force_terms(e, p.force, p.variants.force);
-      m.peak_df = std::max({m.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
-      const double s1 = std::hypot(e.v_o - e.v_omega_hat, p.force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
-      const double s2 = std::hypot(e.v_o + e.v_omega_hat, p.force.k_p2 * ft.df2);
-      m.peak_speed = std::max({m.peak_speed, s1, s2});
-      ts.push_back(t);
-      rel.push_back(std::abs(1.0 / x[ReducedModel::delta_hat] - sc.d) / sc.d);
-      sum_eps2 += 0.5 * (x[0] * x[0] + x[1] * x[1]);
-    };
-    auto& stepper = *s.steppers.at(static_cast<std::size_t>(slot));
-    const auto r = run(model, stepper, ReducedModel::initial_state(ini), s.opt, observe);
-    if (!std::isfinite(m.peak_df)) m.peak_df = g_cap * s.spec.max_df;
-    if (!std::isfinite(m.peak_speed)) m.peak_speed = g_cap * s.spec.max_speed;
-    m.g_force = clamp_g(m.peak_df / s.spec.max_df - 1);
-    m.g_speed = clamp_g(m.peak_speed / s.spec.max_speed - 1);
-    if (s.needs_certified(p) && level > 0)
-      m.g_certified = clamp_g(lyapunov(ini.eps1, ini.eps2, 1.0 / ini.d_hat, delta, p.adapt.k_delta) / level - 1);
-    if (!r.ok()) {
-      m.failed = true;
-      m.status = to_string(r.status);
-      m.reason = r.message;
-      m.t2 = inf;
-      m.soft = T;
-      m.objective = s.spec.failure_penalty * T * (1 + std::clamp((T - r.t_end) / T, 0.0, 1.0));
-      return m;
-    }
-    m.t2 = time_within_for_good(ts, rel, s.spec.tol);
-    // T_soft: suffix maximum of the smoothed indicator, trapezoid rule.
-    const std::size_t n = ts.size();
-    std::vector<double> ind(n);
-    double run_max = 0;
-    for (std::size_t i = n; i-- > 0;) {
-      run_max = std::max(run_max, logistic((rel[i] / s.spec.tol - 1) / s.spec.softness));
-      ind[i] = run_max;
-    }
-    double soft = 0, iae = 0;
-    for (std::size_t i = 1; i < n; ++i) {
-      const double h = ts[i] - ts[i - 1];
-      soft += 0.5 * h * (ind[i] + ind[i - 1]);
-      iae += 0.5 * h * (rel[i] + rel[i - 1]);
-    }
-    m.soft = soft;
-    m.iae = iae / T;
-    m.rms_eps = n ? std::sqrt(sum_eps2 / static_cast<double>(n)) : 0;
-    const double r_end = n ? rel.back() / s.spec.tol : 0;
-    // Capped below the failure penalty, so a run that fails always ranks below one that does not.
-    m.objective = std::min(soft + T * std::log1p(std::max(0.0, r_end - 1)), 0.999 * s.spec.failure_penalty * T);
-    if (!std::isfinite(m.objective)) {
-      m.failed = true;
-      m.status = "non_finite";
-      m.reason = "objective not finite";
-      m.objective = s.spec.failure_penalty * T * 2;
-    }
-  } catch (const std::exception& e) {
-    m.failed = true;
-    m.status = "invalid";
-    m.reason = e.what();
-    m.t2 = inf;
-    m.soft = T;
-    m.objective = s.spec.failure_penalty * T * 2;
-    m.g_force = clamp_g(m.peak_df / s.spec.max_df - 1);
-    m.g_speed = clamp_g(m.peak_speed / s.spec.max_speed - 1);
-  }
-  return m;
+  std::vector<TuneMeasures> each;
+  for (int r = 0; r < s.realisations(); ++r) each.push_back(s.run_one(g, s.scenarios.at(k), slot, level, r));
+  return s.combine_realisations(each);
 }
 
 TuneMeasures TuneEvaluator::evaluate(const GainValues& g, bool parallel, int slot) {
-  const std::size_t n = impl_->scenarios.size(), nd = impl_->distances.size();
-  std::vector<TuneMeasures> each(n);
-  std::vector<double> levels(nd);  // c* depends on d and the gains, not on d_hat(0): once per distance
-  if (parallel && n > 1) {
-    const int threads = static_cast<int>(impl_->steppers.size());
+  const Impl& s = *impl_;
+  const std::size_t n = s.scenarios.size(), nd = s.distances.size(), nf = s.factors.size();
+  const auto R = static_cast<std::size_t>(s.realisations());
+  // Jobs: (margin point j, scenario k, realisation r), r fastest; combined in this order below.
+  const std::size_t jobs = nf * n * R;
+  std::vector<TuneMeasures> each(jobs);
+  std::vector<double> levels(nf * nd);  // c* depends on d and the gains, not on d_hat(0): once per distance
+  auto level_job = [&](std::size_t i) { levels[i] = s.certified_level(perturbed(g, s.factors[i / nd]), s.distances[i % nd]); };
+  auto run_job = [&](std::size_t i, int sl) {
+    const std::size_t j = i / (n * R), k = (i / R) % n;
+    each[i] = s.run_one(perturbed(g, s.factors[j]), s.scenarios[k], sl, levels[j * nd + s.distance_of[k]], static_cast<int>(i % R));
+  };
+  if (parallel && jobs > 1) {
+    const int threads = static_cast<int>(s.steppers.size());
 #pragma omp parallel num_threads(threads)
     {
 #pragma omp for schedule(dynamic, 1)
-      for (long j = 0; j < static_cast<long>(nd); ++j)
-        levels[static_cast<std::size_t>(j)] = impl_->certified_level(g, impl_->distances[static_cast<std::size_t>(j)]);
+      for (long i = 0; i < static_cast<long>(levels.size()); ++i) level_job(static_cast<std::size_t>(i));
 #pragma omp for schedule(dynamic, 1)
-      for (long k = 0; k < static_cast<long>(n); ++k) {
-        const auto uk = static_cast<std::size_t>(k);
-        each[uk] = evaluate_scenario(g, uk, omp_get_thread_num(), levels[impl_->distance_of[uk]]);
-      }
+      for (long i = 0; i < static_cast<long>(jobs); ++i) run_job(static_cast<std::size_t>(i), omp_get_thread_num());
     }
   } else {
-    for (std::size_t j = 0; j < nd; ++j) levels[j] = impl_->certified_level(g, impl_->distances[j]);
-    for (std::size_t k = 0; k < n; ++k) each[k] = evaluate_scenario(g, k, slot, levels[impl_->distance_of[k]]);
+    for (std::size_t i = 0; i < levels.size(); ++i) level_job(i);
+    for (std::size_t i = 0; i < jobs; ++i) run_job(i, slot);
   }
-  TuneMeasures w = each.front();
-  w.reason = w.failed ? fmt::format("scenario 0 (d = {} m, d_hat(0) = {} m): {}", impl_->scenarios[0].d,
-                                    impl_->scenarios[0].d_hat0, w.reason)
-                      : "";
-  for (std::size_t k = 1; k < n; ++k) {
-    const TuneMeasures& m = each[k];
+  TuneMeasures w;
+  for (std::size_t u = 0; u < nf * n; ++u) {
+    const std::size_t j = u / n, k = u % n;
+    const TuneMeasures m = s.combine_realisations(
+        std::vector<TuneMeasures>(each.begin() + static_cast<long>(u * R), each.begin() + static_cast<long>((u + 1) * R)));
+    auto where = [&] {
+      std::string p = fmt::format("scenario {} (d = {} m, d_hat(0) = {} m)", k, s.scenarios[k].d, s.scenarios[k].d_hat0);
+      if (nf > 1) p += fmt::format(" at gains x ({}, {}, {})", s.factors[j][0], s.factors[j][1], s.factors[j][2]);
+      return p;
+    };
+    if (u == 0) {
+      w = m;
+      w.reason = w.failed ? fmt::format("{}: {}", where(), w.reason) : "";
+      continue;
+    }
     w.t2 = std::max(w.t2, m.t2);
     w.soft = std::max(w.soft, m.soft);
     w.objective = std::max(w.objective, m.objective);
@@ -350,14 +498,14 @@ TuneMeasures TuneEvaluator::evaluate(const GainValues& g, bool parallel, int slo
     w.rms_eps = std::max(w.rms_eps, m.rms_eps);
     w.peak_df = std::max(w.peak_df, m.peak_df);
     w.peak_speed = std::max(w.peak_speed, m.peak_speed);
+    w.excursions = std::max(w.excursions, m.excursions);
     w.g_force = std::max(w.g_force, m.g_force);
     w.g_speed = std::max(w.g_speed, m.g_speed);
     w.g_certified = std::max(w.g_certified, m.g_certified);
     if (m.failed && !w.failed) {
       w.failed = true;
       w.status = m.status;
-      w.reason = fmt::format("scenario {} (d = {} m, d_hat(0) = {} m): {}", k, impl_->scenarios[k].d,
-                             impl_->scenarios[k].d_hat0, m.reason);
+      w.reason = fmt::format("{}: {}", where(), m.reason);
     }
   }
   return w;
@@ -579,6 +727,42 @@ std::vector<TuneEval> evaluate_all(const ModelParams& base, const Initial& initi
     e.feasible = is_feasible(e.m);
   }
   return out;
+}
+
+GainMargin gain_margin(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
+                       const TuneSpec& spec0, const GainValues& g) {
+  TuneSpec spec = spec0;
+  spec.margin = 0;  // each point is one nominal tuning measure
+  spec.validate();
+  const auto factors = margin_factors(spec.margin_eval, spec.margin_points);
+  std::vector<GainValues> pts{g};
+  for (const auto& f : factors) pts.push_back(perturbed(g, f));
+  const double h = spec.sensitivity_step;
+  for (int i = 0; i < 3; ++i)
+    for (double sgn : {1.0, -1.0}) {
+      std::array<double, 3> f{1.0, 1.0, 1.0};
+      f[i] = 1.0 + sgn * h;
+      pts.push_back(perturbed(g, f));
+    }
+  const auto ev = evaluate_all(base, initial, opt, spec, pts);
+  GainMargin r;
+  r.margin = spec.margin_eval;
+  r.t2 = ev[0].m.t2;
+  r.points = static_cast<long>(factors.size());
+  r.t2_worst = -inf;
+  r.objective_worst = -inf;
+  for (std::size_t j = 0; j < factors.size(); ++j) {
+    const auto& m = ev[1 + j].m;
+    r.failed += m.failed;
+    r.objective_worst = std::max(r.objective_worst, m.objective);
+    if (m.t2 > r.t2_worst) {
+      r.t2_worst = m.t2;
+      r.worst = ev[1 + j].gains;
+    }
+  }
+  const std::size_t s0 = 1 + factors.size();
+  for (std::size_t i = 0; i < 3; ++i) r.sensitivity[i] = (ev[s0 + 2 * i].m.t2 - ev[s0 + 2 * i + 1].m.t2) / (2 * h);
+  return r;
 }
 
 std::vector<std::size_t> pareto_front(const std::vector<TuneEval>& evals) {

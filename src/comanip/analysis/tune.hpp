@@ -15,7 +15,15 @@
 //   g_speed     = max_t max_i ||v_i^r|| / max_speed - 1       (commanded end-effector speed)
 //   g_certified = V_w(x0) / c* - 1   (start inside the certified set, when c* > 0 is known)
 // Robust mode: J and every g are the maxima over a set of scenarios (true d x
-// initial d_hat(0) / d). A failed run (singular set, domain exit, solver failure,
+// initial d_hat(0) / d).
+// Objective "emulation": the same measures from the 1 kHz experiment emulation
+// (model/experiment.hpp: low-pass, noise, delay, play) instead of (39), over
+// `realisations` noise seeds; T_2, T_soft and J are their `quantile` (nearest rank,
+// 1: the worst), peaks and constraints their maxima.
+// Margin (robust to gain error): with margin m > 0 every measure is the worst case
+// over the gains g_i (1 + s_i), i in {k_eps1, k_eps2, k_delta}, s_i on an n-point grid
+// of [-m, m] per gain (n >= 2 includes the 2^3 corners); gain_margin() reports that
+// worst case and a central-difference sensitivity for any gains. A failed run (singular set, domain exit, solver failure,
 // non-finite state, step limit) gets J = failure_penalty * T (1 + (T - t_end) / T)
 // and its reason recorded; nothing NaN reaches the optimiser.
 // Algorithms that take no nonlinear constraints see the exact L1 penalty
@@ -31,6 +39,7 @@
 
 #include "comanip/integrate/options.hpp"
 #include "comanip/io/config.hpp"
+#include "comanip/model/experiment.hpp"
 #include "comanip/model/parameters.hpp"
 
 namespace comanip {
@@ -71,6 +80,15 @@ struct TuneSpec {
   std::vector<double> robust_d;      ///< robust mode: true distances [m] (empty: the config's d only)
   std::vector<double> robust_ratio;  ///< robust mode: d_hat(0) / d (empty: the config's d_hat(0) only)
   double xtol_rel = 1e-4;            ///< local algorithms: relative step tolerance in log-space
+  std::string objective = "continuous";  ///< continuous (reduced model (39), CVODE) | emulation (experiment.hpp)
+  int realisations = 4;              ///< emulation: noise realisations, seeds noise_seed, noise_seed + 1, ...
+  std::uint64_t noise_seed = 1;      ///< emulation: the first realisation's seed
+  double quantile = 1.0;             ///< emulation: T_2, T_soft, J over the realisations at this quantile (1: worst)
+  bool play = true;                  ///< emulation: 0.5 mm play at the grasps (with low-pass, noise, 8 ms delay)
+  double margin = 0;                 ///< > 0: optimise the worst case over gains g_i (1 + s_i), |s_i| <= margin
+  double margin_eval = 0.1;          ///< gain_margin(): the reported relative perturbation
+  int margin_points = 3;             ///< points per gain axis of the margin grid (2: the 2^3 corners only)
+  double sensitivity_step = 0.01;    ///< gain_margin(): relative step h of the central difference
   int n_free() const;
   void validate() const;             ///< throws std::invalid_argument naming the field
 };
@@ -86,7 +104,8 @@ struct TuneMeasures {
   double iae = 0;         ///< (1/T) int |d_hat - d| / d dt
   double rms_eps = 0;     ///< sqrt((1/T) int (eps1^2 + eps2^2)/2 dt) [rad]
   double peak_df = 0;     ///< [N]
-  double peak_speed = 0;  ///< [m/s]
+  double peak_speed = 0;  ///< [m/s] (emulation: hypot(v_o -+ d_hat phi_dot^d / 2, k_p |f + f^d|), a proxy)
+  long excursions = 0;    ///< maximal runs of output samples outside the band; the last one ends at T_2
   double g_force = 0, g_speed = 0, g_certified = -1;
   bool failed = false;
   std::string status = "completed";  ///< the integrator's status ("completed" or the worst failure)
@@ -102,6 +121,12 @@ struct TuneEval {
   bool feasible = false;  ///< not failed and every g <= 0
 };
 
+/// The factors (1 + s_k_eps1, 1 + s_k_eps2, 1 + s_k_delta) of the margin grid: n points per gain
+/// evenly spaced in [1 - margin, 1 + margin], k_eps1 slowest; margin 0 gives {1, 1, 1} alone.
+std::vector<std::array<double, 3>> margin_factors(double margin, int points);
+/// g with k_eps1, k_eps2, k_delta multiplied by f.
+GainValues perturbed(const GainValues& g, const std::array<double, 3>& f);
+
 /// Evaluates gains on the scenarios with one CVODE memory per OpenMP thread.
 /// Scenario results are combined in scenario order, so nothing depends on the thread count.
 class TuneEvaluator {
@@ -112,6 +137,8 @@ class TuneEvaluator {
   TuneEvaluator& operator=(const TuneEvaluator&) = delete;
   /// Worst case over the scenarios: parallel over them when `parallel`, else all on stepper `slot`.
   TuneMeasures evaluate(const GainValues& g, bool parallel = true, int slot = 0);
+  /// The emulation options of one realisation (objective "emulation").
+  ExperimentOptions emulation(int realisation) const;
   /// One scenario with a given stepper slot (thread).
   TuneMeasures evaluate_scenario(const GainValues& g, std::size_t scenario, int slot);
   /// Same, with the certified level c* already known (0: none).
@@ -147,6 +174,22 @@ TuneResult tune(const ModelParams& base, const Initial& initial, const Integrato
 std::vector<TuneEval> evaluate_all(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
                                    const TuneSpec& spec, const std::vector<GainValues>& points);
 
+/// T_2's robustness to gain error at gains g: the tuning measure (spec's objective, scenarios,
+/// realisations; spec.margin ignored) on the margin grid of spec.margin_eval x spec.margin_points
+/// and at g_i (1 +- spec.sensitivity_step) for the sensitivity.
+struct GainMargin {
+  double margin = 0;             ///< relative perturbation of each gain
+  double t2 = 0;                 ///< T_2 at g [s]
+  double t2_worst = 0;           ///< max T_2 over the margin grid [s] (inf if any point does not converge)
+  double objective_worst = 0;    ///< max J over the margin grid [s]
+  GainValues worst{};            ///< the first grid point (in margin_factors order) with T_2 = t2_worst
+  std::array<double, 3> sensitivity{};  ///< (T_2(g_i (1 + h)) - T_2(g_i (1 - h))) / (2 h) [s], i = k_eps1, k_eps2, k_delta
+  long points = 0;               ///< grid points evaluated (not counting the 6 of the sensitivity)
+  long failed = 0;               ///< grid points whose run failed
+};
+GainMargin gain_margin(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
+                       const TuneSpec& spec, const GainValues& g);
+
 /// Indices of the evaluations on the Pareto front of (T_2, peak |df|) among those
 /// that did not fail and meet the speed and certified constraints, sorted by T_2.
 std::vector<std::size_t> pareto_front(const std::vector<TuneEval>& evals);
@@ -168,5 +211,9 @@ std::vector<TuneCheck> validate_gains(const Config& c, const GainValues& g, doub
 
 /// T_2 from a sampled |d_hat - d| / d series on a uniform grid (the same rule as TuneMeasures::t2).
 double time_within_for_good(const std::vector<double>& t, const std::vector<double>& rel_err, double tol);
+/// Maximal runs of samples with rel_err > tol (or NaN): TuneMeasures::excursions.
+long band_excursions(const std::vector<double>& rel_err, double tol);
+/// The nearest-rank q-quantile of v (q in (0, 1]; 1: the maximum): sorted v at index ceil(q n) - 1.
+double nearest_rank(std::vector<double> v, double q);
 
 }  // namespace comanip
