@@ -134,6 +134,7 @@ Metadata header(const Config& c, const TuneSpec& s, const TuneOptions& o, const 
              {"tune.xtol_rel", fmt::format("{}", s.xtol_rel)}, {"tune.objective", s.objective},
              {"tune.realisations", std::to_string(s.realisations)}, {"tune.noise_seed", std::to_string(s.noise_seed)},
              {"tune.quantile", fmt::format("{}", s.quantile)}, {"tune.play", s.play ? "true" : "false"},
+             {"tune.noise_sigma", fmt::format("{}", s.noise_sigma)},
              {"tune.margin", fmt::format("{}", s.margin)}, {"tune.margin_eval", fmt::format("{}", s.margin_eval)},
              {"tune.margin_points", std::to_string(s.margin_points)},
              {"tune.sensitivity_step", fmt::format("{}", s.sensitivity_step)}};
@@ -279,6 +280,13 @@ int run_tune_cmd(TuneOptions o) {
     if (o.no_validate) return;
     for (const auto& k : validate_gains(c, g, s.tol))
       rows.push_back({label, k.model, k.status, g, k.t2, k.peak_df, k.d_hat_end, none});
+    // The emulation objective at these gains (its realisations and quantile; the search's scenarios).
+    TuneSpec es = s;
+    es.objective = "emulation";
+    es.margin = 0;
+    TuneEvaluator ev(c.params, c.initial, c.integrator, es);
+    const TuneMeasures em = ev.evaluate(g);
+    rows.push_back({label, "emulation", em.status, g, em.t2, em.peak_df, std::nan(""), none});
   };
   if (!res.evals.empty()) add_rows("best", res.best.gains, &res.best.m);  // else there is no best
   add_rows("config", base, nullptr);
@@ -290,7 +298,9 @@ int run_tune_cmd(TuneOptions o) {
   Metadata bmeta = meta;
   bmeta.emplace_back("tune.validation", "model search: the tuning measure (worst case over the scenarios); reduced, "
                                         "full: the config's d and d_hat(0); experiment: 1 kHz emulation with 125 Hz "
-                                        "low-pass, 0.05 N noise, 8 ms delay, seed 1 (peak_df: max |f + f^d|)");
+                                        "low-pass, 0.05 N noise, 8 ms delay, seed 1 (peak_df: max |f + f^d|); emulation: the "
+                                        "emulation objective (tune.realisations, tune.quantile, tune.play, "
+                                        "tune.noise_sigma) on the search's scenarios; margin columns: search rows only");
   std::string text = to_csv(bmeta, head);
   for (const auto& r : rows) {
     const GainMargin& gm = r.margin;
@@ -374,6 +384,7 @@ std::function<int()> add_tune(CLI::App& app) {
   sub->add_option("--quantile", s.quantile, "emulation: T_2 and J over the realisations at this quantile (1: the worst)")
       ->capture_default_str();
   sub->add_flag("--no-play", o->no_play, "emulation: no play at the grasps");
+  sub->add_option("--noise-sigma", s.noise_sigma, "emulation: force noise per axis and sample [N]")->capture_default_str();
   sub->add_option("--margin", s.margin,
                   "optimise the worst case over k_eps1, k_eps2, k_delta each times (1 +- margin) (0: nominal)")
       ->capture_default_str();

@@ -193,6 +193,14 @@ TEST(TuneEmulation, RealisationsDifferAndTheQuantileCombinesThem) {
     soft.push_back(m.soft);
   }
   EXPECT_GT(std::set<double>(t2.begin(), t2.end()).size(), 1u) << "the noise is not there";
+  {  // and it is the noise: without it the seed changes nothing
+    TuneSpec quiet = spec;
+    quiet.noise_sigma = 0;
+    quiet.noise_seed = 1;
+    const double a = TuneEvaluator(c.params, c.initial, c.integrator, quiet).evaluate(g, false).objective;
+    quiet.noise_seed = 2;
+    EXPECT_TRUE(same_bits(a, TuneEvaluator(c.params, c.initial, c.integrator, quiet).evaluate(g, false).objective));
+  }
   // Four realisations from seed 1: the worst and the median (nearest rank: the 2nd of 4).
   spec.noise_seed = 1;
   spec.realisations = 4;
@@ -224,6 +232,7 @@ TEST(TuneSpec, MarginAndObjectiveFieldsNameTheField) {
   EXPECT_NE(msg([](TuneSpec& s) { s.objective = "hardware"; }).find("unknown objective 'hardware'"), std::string::npos);
   EXPECT_NE(msg([](TuneSpec& s) { s.realisations = 0; }).find("tune.realisations"), std::string::npos);
   EXPECT_NE(msg([](TuneSpec& s) { s.quantile = 0; }).find("tune.quantile"), std::string::npos);
+  EXPECT_NE(msg([](TuneSpec& s) { s.noise_sigma = -1; }).find("tune.noise_sigma"), std::string::npos);
   EXPECT_EQ(msg([](TuneSpec& s) { s.margin = 0.1, s.objective = "emulation"; }), "no exception");
 }
 

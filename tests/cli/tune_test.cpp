@@ -56,13 +56,15 @@ TEST_F(Cli, TuneWritesEvaluationsBestAndPareto) {
   EXPECT_NE(evals.find(fmt::format("# tune.evaluations: {}\n", rows.size() - 1)), std::string::npos);
   EXPECT_EQ(rows[1].rfind("0,0,0.5,0.5,33,", 0), 0u) << rows[1];  // the first evaluation: the config's gains
   EXPECT_EQ(evals.find("nan,"), std::string::npos);
-  // Best: the search row plus re-validation on three models, for the best and for the config's gains.
+  // Best: the search row plus re-validation on three models and the emulation objective, for the best
+  // and for the config's gains.
   const auto b = data_lines(best);
-  ASSERT_EQ(b.size(), 1u + 4u + 3u) << best;
+  ASSERT_EQ(b.size(), 1u + 5u + 4u) << best;
   EXPECT_EQ(b[2].rfind("best,reduced,", 0), 0u);
   EXPECT_EQ(b[3].rfind("best,full,", 0), 0u);
   EXPECT_EQ(b[4].rfind("best,experiment,", 0), 0u);
-  EXPECT_EQ(b[5].rfind("config,reduced,0.5,0.5,33,", 0), 0u);
+  EXPECT_EQ(b[5].rfind("best,emulation,", 0), 0u);
+  EXPECT_EQ(b[6].rfind("config,reduced,0.5,0.5,33,", 0), 0u);
   EXPECT_GE(data_lines(pareto).size(), 2u);
   EXPECT_NE(r.out.find("re-validation"), std::string::npos) << r.out;
   EXPECT_NE(r.err.find("evaluations, best feasible J"), std::string::npos) << r.err;

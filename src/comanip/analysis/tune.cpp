@@ -156,6 +156,8 @@ void TuneSpec::validate() const {
     throw std::invalid_argument(fmt::format("tune.margin_points must be in 2..9, got {}", margin_points));
   if (!(sensitivity_step > 0 && sensitivity_step < 1))
     throw std::invalid_argument(fmt::format("tune.sensitivity_step must be in (0, 1), got {}", sensitivity_step));
+  if (!(std::isfinite(noise_sigma) && noise_sigma >= 0))
+    throw std::invalid_argument(fmt::format("tune.noise_sigma must be finite and >= 0, got {}", noise_sigma));
   for (double d : robust_d) positive("tune.robust_d", d);
   for (double r : robust_ratio) positive("tune.robust_ratio", r);
 }
@@ -246,6 +248,7 @@ struct TuneEvaluator::Impl {
     ExperimentOptions e;
     e.lowpass = e.noise = e.delay = true;
     e.backlash = spec.play;
+    e.noise_sigma = spec.noise_sigma;
     e.seed = spec.noise_seed + static_cast<std::uint64_t>(r);
     return e;
   }

@@ -85,6 +85,7 @@ struct TuneSpec {
   std::uint64_t noise_seed = 1;      ///< emulation: the first realisation's seed
   double quantile = 1.0;             ///< emulation: T_2, T_soft, J over the realisations at this quantile (1: worst)
   bool play = true;                  ///< emulation: 0.5 mm play at the grasps (with low-pass, noise, 8 ms delay)
+  double noise_sigma = 0.05;         ///< emulation: force noise per axis and sample [N] (0: none)
   double margin = 0;                 ///< > 0: optimise the worst case over gains g_i (1 + s_i), |s_i| <= margin
   double margin_eval = 0.1;          ///< gain_margin(): the reported relative perturbation
   int margin_points = 3;             ///< points per gain axis of the margin grid (2: the 2^3 corners only)
