@@ -16,6 +16,7 @@
 
 #include "comanip/analysis/tune.hpp"
 #include "comanip/io/scenarios.hpp"
+#include "comanip/model/experiment.hpp"
 #include "problems/messages.hpp"
 
 namespace comanip {
@@ -216,6 +217,41 @@ TEST(TuneEmulation, RealisationsDifferAndTheQuantileCombinesThem) {
     EXPECT_TRUE(same_bits(m.t2, s[k])) << q << ": " << m.t2 << " vs " << s[k];
     EXPECT_TRUE(same_bits(m.soft, so[k])) << q;
   }
+}
+
+TEST(TuneEmulation, MeasuresMatchADirectRunOfTheEmulation) {
+  const Config c = short_fig8(15.0);
+  TuneSpec spec = cheap_spec();
+  spec.objective = "emulation";
+  spec.realisations = 1;
+  spec.noise_seed = 7;
+  const GainValues g{1.64, 1.64, 1000, 0.001, 0.06};
+  TuneEvaluator ev(c.params, c.initial, c.integrator, spec);
+  const TuneMeasures m = ev.evaluate(g, false);
+  ASSERT_FALSE(m.failed) << m.reason;
+  // The same run by hand: the emulation's rows, the 2 % rule, the df and speed proxies.
+  ExperimentOptions o;
+  o.lowpass = o.noise = o.delay = o.backlash = true;
+  o.seed = 7;
+  const ModelParams p = with_gains(c.params, g);
+  const ExperimentRun e = run_experiment(p, c.initial, o, c.integrator.horizon, c.integrator.dt_out);
+  ASSERT_EQ(e.columns.at(3), "d_hat");
+  ASSERT_EQ(e.columns.at(5), "f");
+  const double d = p.plant.d;
+  std::vector<double> ts, rel;
+  double df = 0, speed = 0;
+  for (std::size_t r = 0; r * e.columns.size() < e.data.size(); ++r) {
+    const double* x = &e.data[r * e.columns.size()];
+    ts.push_back(x[0]);
+    rel.push_back(std::abs(x[3] - d) / d);
+    const double dfr = std::abs(x[5] + p.force.f_d), v_w = 0.5 * x[3] * p.motion.phi_dot(x[0]);  // (17)
+    df = std::max(df, dfr);
+    speed = std::max({speed, std::hypot(v_w, p.force.k_p1 * dfr)});  // v_o^d = 0 in fig8
+  }
+  EXPECT_EQ(m.t2, time_within_for_good(ts, rel, spec.tol));
+  EXPECT_EQ(m.excursions, band_excursions(rel, spec.tol));
+  EXPECT_EQ(m.peak_df, df);
+  EXPECT_NEAR(m.peak_speed, speed, 4 * std::numeric_limits<double>::epsilon() * speed);
 }
 
 TEST(TuneSpec, MarginAndObjectiveFieldsNameTheField) {
