@@ -22,6 +22,9 @@ tune() {  # tag, then tune arguments
 best_of() {  # the best gains of a run: k_eps1 k_eps2 k_delta
   awk -F, '$1 == "best" && $2 == "search" { print $3, $4, $5 }' "$out/$1-best.csv"
 }
+printed() {  # the same to the 5 digits the summary prints (the starts of docs/tune.md's commands)
+  awk '{ printf "%.5g %.5g %.5g\n", $1, $2, $3 }'
+}
 at() {  # gains k_eps1 k_eps2 k_delta as --set options (the start of a search)
   echo --set "adapt.k_eps1=$1" --set "adapt.k_eps2=$2" --set "adapt.k_delta=$3"
 }
@@ -32,13 +35,14 @@ point() {  # tag, k_eps1, k_eps2, k_delta, then more arguments: one gain point, 
 # 1. The nominal search (docs/tune.md's table, BOBYQA from the paper's gains) and its +-10 % margin.
 tune nominal
 read -r n1 n2 n3 < <(best_of nominal)
+read -r s1 s2 s3 < <(best_of nominal | printed)
 # 2. Robust to gain error: the worst case over k_eps1, k_eps2, k_delta x {0.9, 1, 1.1} (27 points),
 #    from the paper's gains and from the nominal optimum.
 tune margin-paper --margin 0.1 --no-certified
 # shellcheck disable=SC2046
-tune margin-bobyqa --margin 0.1 --no-certified $(at "$n1" "$n2" "$n3")
+tune margin-bobyqa --margin 0.1 --no-certified $(at "$s1" "$s2" "$s3")
 # shellcheck disable=SC2046
-tune margin-sbplx --margin 0.1 --no-certified --algorithm sbplx $(at "$n1" "$n2" "$n3")
+tune margin-sbplx --margin 0.1 --no-certified --algorithm sbplx $(at "$s1" "$s2" "$s3")
 tune margin-sbplx-x4 --margin 0.1 --no-certified --algorithm sbplx --starts 4
 # 3. Continuity: T_2, T_soft and the band excursions against k_eps1 = k_eps2 at k_delta = 1000.
 tune continuity-wide --grid k_eps1=0.5:5:1501 --tie-k-eps --set adapt.k_delta=1000 --no-certified --no-validate --margin-eval 0
@@ -57,7 +61,7 @@ tune map-emu-quiet "${map[@]}" --objective emulation --noise-sigma 0 --realisati
 tune map-emu "${map[@]}" --objective emulation
 # 5. The recommendation: the emulation objective's worst case over the 2^3 gain corners at +-10 %,
 #    from the best emulation search, k_delta up to 1e5; then the point on every measure.
-read -r e1 e2 e3 < <(best_of emu-bobyqa)  # the lowest J of the four (docs/tune.md)
+read -r e1 e2 e3 < <(best_of emu-bobyqa | printed)  # the lowest J of the four (docs/tune.md)
 for a in bobyqa sbplx; do
   # shellcheck disable=SC2046
   tune "recommend-$a" "${wide[@]}" --algorithm "$a" --margin 0.1 --margin-points 2 $(at "$e1" "$e2" "$e3")
