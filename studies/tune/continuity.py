@@ -79,7 +79,7 @@ if emu:
           f"max T_2 {max(emu['t2']):.2f} s, T_2 < {top:g} s for k_eps >= {min(k for k, _ in inside) if inside else float('nan'):.4f}",
           file=sys.stderr)
 axes[1].set_ylim(3, top)
-axes[1].legend(fontsize=8, loc="center right")
+axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 0.94))
 fig.suptitle("T_2 jumps where the last band exit moves to another excursion (shaded: +-10 % of each optimum)")
 fig.tight_layout()
 os.makedirs(figdir, exist_ok=True)
