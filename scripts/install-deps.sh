@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev          # Eigen3
   libsundials-dev        # SUNDIALS 6.4: CVODE, serial N_Vector, dense solver
   libnlopt-cxx-dev       # NLopt (C++ API)
+  libmpfi-dev            # MPFI: rigorous interval arithmetic of the certified-set prover and checker (src/comanip/verify/)
   libboost-dev           # Boost.Odeint (header-only)
   libgtest-dev           # GoogleTest
   libcli11-dev           # CLI11

@@ -7,7 +7,7 @@ target_link_libraries(comanip
   PUBLIC Eigen3::Eigen Boost::headers fmt::fmt
          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunnonlinsolfixedpoint_shared
-  PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_warnings)
+  PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_mpfi comanip_warnings)
 # The SIMD lanes (integrate/batch.hpp): AVX2 + FMA, and AVX-512, in these files
 # only, chosen at run time by batch::best_kernel(); pow from glibc's libmvec.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")

@@ -16,6 +16,7 @@
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
+#include "comanip/verify/prover.hpp"
 
 namespace comanip {
 namespace {
@@ -68,8 +69,7 @@ Range signal_range(const Signal& s, double t0, double t1) {
 /// delta_hat on the f = 0 set for given (eps1, eps2, v_o, phi_dot): solves
 /// (s2 - s1) v_o + (s1 + s2) phi_dot / (2 delta_hat) = f^d (k_p1 c1 + k_p2 c2); NaN if none > 0.
 double delta_hat_on_zero_force(double s1, double c1, double s2, double c2, double v_o, double w, const ForceControl& fc) {
-  const double rhs = fc.f_d * (fc.k_p1 * c1 + fc.k_p2 * c2) - (s2 - s1) * v_o;
-  const double num = 0.5 * (s1 + s2) * w;
+  const auto [num, rhs] = zero_force(Trig<double>{c1, s1, c2, s2}, v_o, w, fc);
   if (rhs == 0 || num == 0) return nan;
   const double dh = num / rhs;
   return dh > 0 ? dh : nan;
@@ -126,7 +126,7 @@ bool CertifiedSet::contains(double eps1, double eps2, double delta_hat, const Mo
   return lyapunov(eps1, eps2, delta_hat, 1.0 / p.plant.d, p.adapt.k_delta) < level;
 }
 
-CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing) {
+CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing, double rel_gap) {
   CertifiedSet c;
   c.ideal_sensing = ideal_sensing;
   const double delta = 1.0 / p.plant.d, kd = p.adapt.k_delta;
@@ -195,10 +195,33 @@ CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sens
     }
     c.level_force = v;
     c.witness = {x[0], x[1], delta_hat_on_zero_force(x[0], x[1], x[2], x[3], p.force)};
+    best = {v, x[0], x[1], x[2], x[3]};
   }
-  const double margin = 1e-3;  // relative: the force bound is a numerical minimum
-  c.level = (1 - margin) * std::min({c.level_eps, c.level_delta, c.level_force});
-  if (!p.adapt.enabled || std::isfinite(p.adapt.t_off)) c.level = 0;  // V_w decreases only while adapting
+  if (!p.adapt.enabled || std::isfinite(p.adapt.t_off)) {  // V_w decreases only while adapting
+    c.method = "none: no adaptation without end";
+    return c;
+  }
+  verify::LevelProblem problem;
+  try {
+    problem = verify::level_problem(p, horizon, ideal_sensing);
+  } catch (const std::invalid_argument& e) {
+    c.method = std::string("none: ") + e.what();
+    return c;
+  }
+  verify::ProverOptions po;
+  po.rel_gap = rel_gap;
+  if (std::isfinite(best.v)) {
+    po.hint = {best.e1, best.e2, best.vo, best.w};
+    po.has_hint = true;
+  }
+  auto proof = std::make_shared<verify::LevelProof>(verify::prove_level(problem, po));
+  c.level = std::max(0.0, proof->c_lo);
+  c.upper = proof->c_hi;
+  c.gap = proof->gap;
+  c.boxes = proof->boxes;
+  c.binding = proof->binding;
+  c.method = "interval branch and bound (" + proof->arithmetic + ")";
+  c.proof = std::move(proof);
   return c;
 }
 

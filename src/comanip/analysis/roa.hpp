@@ -14,15 +14,17 @@
 // V_w_dot = -k_eps1 eps1^2 - k_eps2 eps2^2 <= 0 along (39) for every k_delta > 0,
 // so a sublevel set {V_w < c} that contains no point of any singular set or of
 // the validity boundary is invariant, the right-hand side stays bounded in it,
-// and Barbalat's lemma gives eps -> 0 (and delta_hat -> delta under persistent
-// excitation, phi_dot^d != 0). c* is the smallest V_w over
-//   |eps_i| = pi/2                       -> pi^2 / 8
-//   delta_hat = 0                        -> delta^2 / (2 k_delta)
-//   f(eps, delta_hat, v_o, phi_dot) = 0  for (v_o, phi_dot) in the range the
-//                                          desired motion takes while adapting,
-// the last computed on a grid over (eps1, eps2, v_o, phi_dot) with delta_hat in
-// closed form and refined by NLopt (BOBYQA); c* is then reduced by a relative
-// safety margin. Numerically computed, not interval-verified.
+// and Barbalat's lemma gives eps -> 0 and a bounded delta_hat (delta_hat -> delta
+// needs persistent excitation, docs/paper-notes.md §8). The level used, c_lo, is
+// proved: a lower bound of V_w on
+//   |eps_i| = pi/2                       (pi^2 / 8)
+//   delta_hat = 0                        (delta^2 / (2 k_delta))
+//   f(eps, delta_hat, v_o, phi_dot) = 0  for (v_o, phi_dot) in an enclosure of the
+//                                        range the desired motion takes while adapting,
+// by the interval branch and bound of verify/prover.hpp. A sampled search (a grid
+// over (eps1, eps2, v_o, phi_dot) with delta_hat in closed form, refined by NLopt's
+// BOBYQA) seeds it; the smallest V_w found at a point of a set is c_hi >= c*.
+#include <array>
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -76,25 +78,36 @@ struct RoaRow {
   std::string reason;      ///< the solver's message when not converged
 };
 
+namespace verify {
+struct LevelProof;
+}
+
 struct CertifiedSet {
-  bool ideal_sensing = false;  ///< the f = 0 bound is left out
-  double level = 0;        ///< c*
-  double level_eps = 0;    ///< pi^2/8
-  double level_delta = 0;  ///< delta^2 / (2 k_delta)
-  double level_force = 0;  ///< min of V_w on the f = 0 set (inf if empty)
-  std::array<double, 3> witness{};  ///< (eps1, eps2, delta_hat) where the force bound is attained
+  bool ideal_sensing = false;  ///< the f = 0 set is left out
+  double level = 0;        ///< c_lo: proven, V_w >= level on every singular set (0: no certified set)
+  double upper = 0;        ///< c_hi: V_w at a point of a singular set, >= c*
+  double gap = 0;          ///< (upper - level) / upper
+  long boxes = 0;          ///< leaves of the proof
+  std::string method;      ///< how level was found ("interval branch and bound (MPFI ...)", or why there is none)
+  std::string binding;     ///< the set with the smallest lower bound
+  double level_eps = 0;    ///< pi^2/8 (rounded to nearest)
+  double level_delta = 0;  ///< delta^2 / (2 k_delta) (rounded to nearest)
+  double level_force = 0;  ///< sampled min of V_w on the f = 0 set (inf if none found)
+  std::array<double, 3> witness{};  ///< (eps1, eps2, delta_hat) where the sampled force minimum is
   /// How level_force was found: "nlopt <result>" (grid minimum refined by BOBYQA),
   /// "grid only: <NLopt's exception message>" (refinement failed; the grid minimum is kept),
   /// or "none: ideal sensing" / "none: the f = 0 set is empty" (no force bound to refine).
   std::string refine;
+  std::shared_ptr<const verify::LevelProof> proof;  ///< the proof behind level (null when there is none)
   bool contains(double eps1, double eps2, double delta_hat, const ModelParams& p) const;
 };
 
 /// Paper's (43): eps1^2 + eps2^2 + (delta_hat - delta)^2 < (pi/2)^2.
 bool condition_43(double eps1, double eps2, double delta_hat, double delta);
 
-/// c* for these parameters and the motion's range over [t_on, horizon].
-CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing = false);
+/// c* for these parameters and the motion's range over [t_on, horizon]: proven
+/// (level) and sampled (upper). rel_gap: the prover's target relative gap.
+CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing = false, double rel_gap = 1e-6);
 
 /// Classifies one trajectory. Reuses the caller's solver memory (one per thread).
 class RoaClassifier {

@@ -121,6 +121,22 @@ T object_velocity(const Errors<T>& e, const ForceControl& fc) {
                 fc.k_p2 * sin(e.eps2) * ft.df2);
 }
 
+/// The f = 0 set of (23) as a condition on delta_hat = 1/d_hat, (17), (32):
+///   f D delta_hat = num - den delta_hat,
+///   num = (s1 + s2) phi_dot^d / 2,   den = f^d (k_p1 c1 + k_p2 c2) - (s2 - s1) v_o^d,
+/// so where den != 0 the force vanishes exactly at delta_hat = num / den, and where
+/// den = num = 0 it vanishes for every delta_hat.
+template <class T>
+struct ZeroForce {
+  T num, den;
+};
+
+template <class T, class V>
+ZeroForce<T> zero_force(const Trig<T>& tr, const V& v_o, const V& phi_dot, const ForceControl& fc) {
+  const auto& [c1, s1, c2, s2] = tr;
+  return {0.5 * (s1 + s2) * phi_dot, fc.f_d * (fc.k_p1 * c1 + fc.k_p2 * c2) - (s2 - s1) * v_o};
+}
+
 /// Excitation condition (45): true when a zero force error tells eps = 0.
 /// Returns the residual tan((eps1-eps2)/2) v_o^d - tan((eps1+eps2)/2) v_omega_hat.
 inline double excitation_residual(double eps1, double eps2, double v_o, double v_omega_hat) {

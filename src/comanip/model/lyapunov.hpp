@@ -6,9 +6,15 @@
 // which is (41) for k_delta = 1; V_w has V_w_dot = -k_eps1 eps1^2 - k_eps2 eps2^2 for every k_delta > 0.
 namespace comanip {
 
-inline double lyapunov(double eps1, double eps2, double delta_hat, double delta, double weight = 1.0) {
-  const double e = delta_hat - delta;
+/// V_w for any number type (double, interval, ...); weight = k_delta, 1 for (40).
+template <class T>
+T lyapunov(const T& eps1, const T& eps2, const T& delta_hat, const T& delta, double weight = 1.0) {
+  const T e = delta_hat - delta;
   return 0.5 * (eps1 * eps1 + eps2 * eps2 + e * e / weight);
+}
+
+inline double lyapunov(double eps1, double eps2, double delta_hat, double delta, double weight = 1.0) {
+  return lyapunov<double>(eps1, eps2, delta_hat, delta, weight);
 }
 
 /// Time derivative of lyapunov() from a state derivative.
