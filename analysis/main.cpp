@@ -17,6 +17,7 @@ std::function<int()> add_reproduce(CLI::App& app);
 std::function<int()> add_forcemap(CLI::App& app);
 std::function<int()> add_tune(CLI::App& app);
 std::function<int()> add_certify(CLI::App& app);
+std::function<int()> add_check(CLI::App& app);
 
 /// Control characters (a newline inside an argument) would split the one-line error.
 std::string one_line(std::string s) {
@@ -37,6 +38,7 @@ int run_command_line(int argc, char** argv, bool parse_only) {
   actions["forcemap"] = add_forcemap(app);
   actions["tune"] = add_tune(app);
   actions["certify"] = add_certify(app);
+  actions["check"] = add_check(app);
   if (argc > 1 && argv[1][0] != '-' && !actions.contains(argv[1])) {
     std::string known;
     for (const auto& [n, a] : actions) {

@@ -407,7 +407,7 @@ void write_certificate(const LevelProof& pr, std::ostream& out) {
   for (const SetProof& s : pr.sets) {
     out << "set " << to_string(s.kind) << " lower " << hex(s.lower) << " upper " << hex(s.upper) << " witness";
     for (double v : s.witness) out << " " << hex(v);
-    out << " nodes " << s.nodes.size() << "\n";
+    out << "\n";
     // Preorder: a split before its children, so a reader rebuilds every box from the root.
     std::vector<int> stack{0};
     while (!stack.empty()) {
