@@ -18,6 +18,7 @@ std::function<int()> add_forcemap(CLI::App& app);
 std::function<int()> add_tune(CLI::App& app);
 std::function<int()> add_certify(CLI::App& app);
 std::function<int()> add_check(CLI::App& app);
+std::function<int()> add_prove(CLI::App& app);
 
 /// Control characters (a newline inside an argument) would split the one-line error.
 std::string one_line(std::string s) {
@@ -39,6 +40,7 @@ int run_command_line(int argc, char** argv, bool parse_only) {
   actions["tune"] = add_tune(app);
   actions["certify"] = add_certify(app);
   actions["check"] = add_check(app);
+  actions["prove"] = add_prove(app);
   if (argc > 1 && argv[1][0] != '-' && !actions.contains(argv[1])) {
     std::string known;
     for (const auto& [n, a] : actions) {

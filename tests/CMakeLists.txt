@@ -18,7 +18,7 @@ function(comanip_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(dir model integrate io cli analysis)
+foreach(dir model integrate io cli analysis verify)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
   if(sources)
     comanip_test(${dir}_tests ${sources})

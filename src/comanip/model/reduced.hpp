@@ -21,6 +21,16 @@
 
 namespace comanip {
 
+/// The error dynamics while the adaptive law runs (39), from psi = d phi_dot_o (33)-(34);
+/// any number type (double, the SIMD lanes, the validated integrator's Taylor series).
+template <class T, class Out>
+void adaptive_law(const T& eps1, const T& eps2, const T& delta_hat, const T& ps, double delta, const Adaptation& a,
+                  Out&& eps1_dot, Out&& eps2_dot, Out&& delta_hat_dot) {  // (39)
+  eps1_dot = (delta_hat - delta) * ps - a.k_eps1 * eps1;
+  eps2_dot = (delta_hat - delta) * ps - a.k_eps2 * eps2;
+  delta_hat_dot = -a.k_delta * (eps1 + eps2) * ps;
+}
+
 struct ReducedModel : ClosedLoopEvents {
   static constexpr int dim = 4;
   using State = Eigen::Matrix<double, dim, 1>;
@@ -44,10 +54,8 @@ struct ReducedModel : ClosedLoopEvents {
     const double delta = 1.0 / p.plant.d;
     const T ps = psi(errors(t, x), p.force, p.variants.psi);
     dx[phi_o] = delta * ps;  // (33)
-    if (p.adapt.active(t)) {  // (39)
-      dx[eps1] = (x[delta_hat] - delta) * ps - p.adapt.k_eps1 * x[eps1];
-      dx[eps2] = (x[delta_hat] - delta) * ps - p.adapt.k_eps2 * x[eps2];
-      dx[delta_hat] = -p.adapt.k_delta * (x[eps1] + x[eps2]) * ps;
+    if (p.adapt.active(t)) {
+      adaptive_law(x[eps1], x[eps2], x[delta_hat], ps, delta, p.adapt, dx[eps1], dx[eps2], dx[delta_hat]);
     } else {  // (18)
       const double w = p.motion.phi_dot(t);
       dx[eps1] = w - delta * ps;

@@ -1,0 +1,172 @@
+// `comanip prove`: proven fates of boxes of initial states (eps1(0), eps2(0), d_hat(0))
+// by validated integration of the reduced closed loop (39) into the proven certified
+// set (verify/reach.hpp, docs/prove.md). Writes the leaf boxes of the bisection with
+// their fates and volumes; --trace writes the root box's enclosure step by step.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "comanip/analysis/roa.hpp"
+#include "comanip/io/csv.hpp"
+#include "comanip/model/geometry.hpp"
+#include "comanip/simulate.hpp"
+#include "comanip/verify/reach.hpp"
+#include "comanip/version.hpp"
+#include "common.hpp"
+
+namespace comanip::cli {
+namespace {
+
+struct ProveOptions {
+  ConfigOptions config;
+  std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", out = "prove.csv", trace;
+  double horizon = 300, h_max = 0.5, max_width = 0.5, after_touch = 5;
+  int order = 12, depth = 6;
+  bool ideal_sensing = false;
+};
+
+std::array<double, 2> parse_range(const std::string& name, const std::string& s, double scale) {
+  const auto colon = s.find(':');
+  auto num = [&](const std::string& t) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != t.size()) throw std::invalid_argument(fmt::format("{} must be MIN:MAX numbers, got '{}'", name, s));
+    return v * scale;
+  };
+  if (colon == std::string::npos) throw std::invalid_argument(fmt::format("{} must be MIN:MAX, got '{}'", name, s));
+  const std::array<double, 2> r{num(s.substr(0, colon)), num(s.substr(colon + 1))};
+  if (!(r[0] <= r[1])) throw std::invalid_argument(fmt::format("{} range is reversed: '{}'", name, s));
+  return r;
+}
+
+int run_prove(const ProveOptions& o) {
+  const Config c = o.config.build();
+  verify::ReachOptions ro;
+  ro.horizon = o.horizon;
+  ro.max_width = o.max_width;
+  ro.after_touch = o.after_touch;
+  ro.ideal_sensing = o.ideal_sensing;
+  ro.max_depth = o.depth;
+  ro.integrator.order = o.order;
+  ro.integrator.h_max = o.h_max;
+  ro.validate();
+  verify::InitialBox root;
+  const double deg_to_rad = std::numbers::pi / 180;
+  const auto e1 = parse_range("--eps1-deg", o.eps1, deg_to_rad), e2 = parse_range("--eps2-deg", o.eps2, deg_to_rad),
+             dh = parse_range("--d-hat", o.d_hat, 1.0);
+  root.lo = {e1[0], e2[0], dh[0]};
+  root.hi = {e1[1], e2[1], dh[1]};
+  if (!(dh[0] > 0)) throw std::invalid_argument(fmt::format("--d-hat must be > 0, got '{}'", o.d_hat));
+  const verify::ReducedSeriesProblem problem(c.params);
+  AtomicFile file(o.out);
+  std::unique_ptr<AtomicFile> trace_file;
+  if (!o.trace.empty()) trace_file = std::make_unique<AtomicFile>(o.trace);
+
+  // the proven level over the motion's whole range (a full period of a sinusoid)
+  double horizon_c = c.integrator.horizon;
+  const Signal& w = c.params.motion.phi_dot;
+  if (w.kind == Signal::Kind::sinusoid && w.omega != 0) horizon_c = std::max(horizon_c, 2 * std::numbers::pi / std::abs(w.omega) + 1);
+  fmt::print(stderr, "comanip prove: proving c_lo (sensing {}) ...\n", o.ideal_sensing ? "ideal" : "(44)");
+  const CertifiedSet cert = certified_set(c.params, horizon_c, o.ideal_sensing);
+  if (!(cert.level > 0)) throw std::invalid_argument(fmt::format("no certified set to reach: {}", cert.method));
+  fmt::print(stderr, "comanip prove: c_lo = {:.9g}; boxes ...\n", cert.level);
+
+  const auto start = std::chrono::steady_clock::now();
+  auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  if (trace_file) {
+    std::string text = "t0,t1,eps1_lo,eps1_hi,eps2_lo,eps2_hi,delta_hat_lo,delta_hat_hi,width_max\n";
+    verify::ReachOptions single = ro;
+    verify::prove_box(problem, root, cert.level, single, [&](const verify::StepEnclosure<3>& s) {
+      double wmax = 0;
+      for (const auto& v : s.end) wmax = std::max(wmax, verify::width(v));
+      text += fmt::format("{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", s.t0, s.t1, s.end[0].lo(),
+                          s.end[0].hi(), s.end[1].lo(), s.end[1].hi(), s.end[2].lo(), s.end[2].hi(), wmax);
+    });
+    trace_file->write(text);
+  }
+  long last_report = 0;
+  const auto leaves = verify::prove_region(problem, root, cert.level, ro, [&](const std::vector<verify::ProvenBox>& done) {
+    if (static_cast<long>(done.size()) - last_report >= 16) {
+      last_report = static_cast<long>(done.size());
+      double v[3]{};
+      for (const auto& b : done) v[static_cast<int>(b.outcome.fate)] += b.box.volume();
+      const double total = root.volume() > 0 ? root.volume() : 1;
+      fmt::print(stderr, "  {} leaves, {:.1f} s: converges {:.4f}, fails {:.4f}, unresolved {:.4f} of the box volume\n",
+                 done.size(), seconds(), v[0] / total, v[1] / total, v[2] / total);
+    }
+  });
+  const double elapsed = seconds();
+
+  Metadata meta{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "prove"},
+                {"scenario", c.scenario}, {"prove.eps1_deg", o.eps1}, {"prove.eps2_deg", o.eps2},
+                {"prove.d_hat", o.d_hat}, {"prove.horizon", fmt::format("{}", ro.horizon)},
+                {"prove.max_depth", std::to_string(ro.max_depth)}, {"prove.order", std::to_string(ro.integrator.order)},
+                {"prove.h_max", fmt::format("{}", ro.integrator.h_max)},
+                {"prove.max_width", fmt::format("{}", ro.max_width)},
+                {"prove.after_touch", fmt::format("{}", ro.after_touch)},
+                {"prove.ideal_sensing", o.ideal_sensing ? "true" : "false"},
+                {"prove.arithmetic", verify::arithmetic_description()},
+                {"certified.level", fmt::format("{}", cert.level)}, {"certified.method", cert.method}};
+  for (const auto& [k, v, u] : describe(c)) meta.emplace_back(k, v);
+  std::string text;
+  for (const auto& [k, v] : meta) text += fmt::format("# {}: {}\n", k, v);
+  text += "index,depth,eps1_lo,eps1_hi,eps2_lo,eps2_hi,d_hat_lo,d_hat_hi,volume,fate,t,steps,rejected,width_end,reason\n";
+  double vol[3]{};
+  long count[3]{}, steps = 0;
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    const auto& b = leaves[i];
+    std::string reason = b.outcome.reason;
+    for (char& ch : reason)
+      if (ch == ',' || ch == '\n') ch = ';';
+    text += fmt::format("{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.9g},{},{},{},{},{:.6g},{}\n", i,
+                        b.depth, b.box.lo[0], b.box.hi[0], b.box.lo[1], b.box.hi[1], b.box.lo[2], b.box.hi[2],
+                        b.box.volume(), to_string(b.outcome.fate), b.outcome.t, b.outcome.steps, b.outcome.rejected,
+                        b.outcome.width_end, reason);
+    vol[static_cast<int>(b.outcome.fate)] += b.box.volume();
+    ++count[static_cast<int>(b.outcome.fate)];
+    steps += b.outcome.steps;
+  }
+  file.write(text);
+  file.commit();
+  if (trace_file) trace_file->commit();
+  const double total = root.volume();
+  auto frac = [&](int k) { return total > 0 ? vol[k] / total : (count[k] > 0 ? 1.0 : 0.0); };
+  fmt::print("c_lo {:.9g}\nleaves {}\nconverges {} boxes, volume fraction {:.6g}\nfails {} boxes, volume fraction {:.6g}\n"
+             "unresolved {} boxes, volume fraction {:.6g}\nvalidated steps {}\ntime {:.3g} s ({:.3g} steps/s, loaded "
+             "machine)\nout {}\n",
+             cert.level, leaves.size(), count[0], frac(0), count[1], frac(1), count[2], frac(2), steps, elapsed,
+             elapsed > 0 ? steps / elapsed : 0.0, o.out);
+  return 0;
+}
+
+}  // namespace
+
+std::function<int()> add_prove(CLI::App& app) {
+  auto* sub = app.add_subcommand("prove", "prove the fates of boxes of initial states by validated integration");
+  auto o = std::make_shared<ProveOptions>();
+  o->config.add_to(*sub, "fig9");
+  sub->add_option("--eps1-deg", o->eps1, "eps1(0) range MIN:MAX [deg]")->capture_default_str();
+  sub->add_option("--eps2-deg", o->eps2, "eps2(0) range MIN:MAX [deg]")->capture_default_str();
+  sub->add_option("--d-hat", o->d_hat, "d_hat(0) range MIN:MAX [m]")->capture_default_str();
+  sub->add_option("--horizon", o->horizon, "longest validated integration per box [s]")->capture_default_str();
+  sub->add_option("--depth", o->depth, "bisection depth limit")->capture_default_str();
+  sub->add_option("--order", o->order, "Taylor order")->capture_default_str();
+  sub->add_option("--h-max", o->h_max, "largest step, a power of two [s]")->capture_default_str();
+  sub->add_option("--max-width", o->max_width, "give up on a box whose enclosure gets wider")->capture_default_str();
+  sub->add_option("--after-touch", o->after_touch, "integrate this long after touching a set, for a proof of failure [s]")
+      ->capture_default_str();
+  sub->add_flag("--ideal-sensing", o->ideal_sensing, "the arms know eps exactly: f = 0 is no singular set");
+  sub->add_option("--trace", o->trace, "also write the root box's enclosure at every step to this CSV");
+  sub->add_option("--out", o->out, "output CSV of the leaf boxes")->capture_default_str();
+  return [o] { return run_prove(*o); };
+}
+
+}  // namespace comanip::cli

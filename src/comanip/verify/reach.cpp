@@ -1,0 +1,212 @@
+#include "comanip/verify/reach.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "comanip/model/lyapunov.hpp"
+
+namespace comanip::verify {
+
+ReducedSeriesProblem::ReducedSeriesProblem(ModelParams params) : p(std::move(params)), delta(1.0 / p.plant.d) {
+  p.validate();
+  if (!p.adapt.enabled || p.adapt.t_on > 0 || std::isfinite(p.adapt.t_off))
+    throw std::invalid_argument(fmt::format(
+        "validated integration needs the adaptive law on from t = 0 and never off, got adapt.t_on = {}, adapt.t_off = {}",
+        p.adapt.t_on, p.adapt.t_off));
+  if (p.motion.v_o.kind != Signal::Kind::constant)
+    throw std::invalid_argument(fmt::format("validated integration needs a constant motion.v_o, got a {} signal",
+                                            to_string(p.motion.v_o.kind)));
+  const auto k = p.motion.phi_dot.kind;
+  if (k != Signal::Kind::constant && k != Signal::Kind::sinusoid)
+    throw std::invalid_argument(fmt::format(
+        "validated integration needs motion.phi_dot constant or a sinusoid, got a {} signal", to_string(k)));
+}
+
+Interval ReducedSeriesProblem::phi_dot(const Interval& t) const { return signal(p.motion.phi_dot, Series<Interval>(1, t))[0]; }
+
+Interval ReducedSeriesProblem::force(const IVec<3>& x, const Interval& t) const {
+  const Errors<Interval> e{x[0], x[1], 0.5 * phi_dot(t) / x[2], p.motion.v_o.value};
+  return force_terms(trig(e), e, p.force).f;  // (23), as ReducedModel::events
+}
+
+void ReachOptions::validate() const {
+  if (!(horizon > 0) || !std::isfinite(horizon))
+    throw std::invalid_argument(fmt::format("prove.horizon must be finite and > 0, got {}", horizon));
+  if (!(max_width > 0)) throw std::invalid_argument(fmt::format("prove.max_width must be > 0, got {}", max_width));
+  if (!(after_touch >= 0) || !std::isfinite(after_touch))
+    throw std::invalid_argument(fmt::format("prove.after_touch must be finite and >= 0, got {}", after_touch));
+  if (max_depth < 0 || max_depth > 60)
+    throw std::invalid_argument(fmt::format("prove.max_depth must be in 0..60, got {}", max_depth));
+  integrator.validate();
+}
+
+const char* to_string(BoxFate f) {
+  switch (f) {
+    case BoxFate::converges: return "converges";
+    case BoxFate::fails: return "fails";
+    case BoxFate::unresolved: return "unresolved";
+  }
+  return "?";
+}
+
+double InitialBox::volume() const { return (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]); }
+
+IVec<3> state_box(const InitialBox& b) {
+  return {Interval(b.lo[0], b.hi[0]), Interval(b.lo[1], b.hi[1]), Interval(1.0) / Interval(b.lo[2], b.hi[2])};
+}
+
+namespace {
+
+/// -1, 0 (possibly zero) or +1.
+int sign(const Interval& a) { return certainly_positive(a) ? 1 : certainly_negative(a) ? -1 : 0; }
+
+double max_width(const IVec<3>& x) {
+  double w = 0;
+  for (const auto& v : x) w = std::max(w, width(v));
+  return w;
+}
+
+}  // namespace
+
+BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box, double c_lo,
+                     const ReachOptions& o, const std::function<void(const StepEnclosure<3>&)>& trace) {
+  BoxOutcome out;
+  const ModelParams& p = problem.p;
+  const Interval half_pi = Interval::pi() / 2.0;
+  // V_w with delta enclosing both 1/d and the double the dynamics use
+  const Interval delta = hull(Interval(1.0) / Interval(p.plant.d), Interval(problem.delta));
+  const Interval level(c_lo);
+  const bool sensing = !o.ideal_sensing;
+
+  const IVec<3> x0 = state_box(box);
+  auto inside_domain = [&](const IVec<3>& x) {
+    return certainly_lt(-half_pi, x[0]) && certainly_lt(x[0], half_pi) && certainly_lt(-half_pi, x[1]) &&
+           certainly_lt(x[1], half_pi) && certainly_positive(x[2]);
+  };
+  auto in_certified = [&](const IVec<3>& x) {
+    return inside_domain(x) && certainly_lt(lyapunov(x[0], x[1], x[2], delta, p.adapt.k_delta), level);
+  };
+  auto beyond_boundary = [&](const IVec<3>& x) {
+    for (int i = 0; i < 2; ++i)
+      if (certainly_lt(half_pi, x[i]) || certainly_lt(x[i], -half_pi)) return true;
+    return false;
+  };
+  const int f_sign0 = sensing ? sign(problem.force(x0, Interval(0.0))) : 0;
+
+  out.width_end = max_width(x0);
+  if (!inside_domain(x0)) {
+    out.reason = "box meets the validity boundary or delta_hat <= 0 at t = 0";
+    return out;
+  }
+  if (sensing && f_sign0 == 0) {
+    out.reason = "box meets f = 0 at t = 0";
+    return out;
+  }
+  if (in_certified(x0)) {
+    out.fate = BoxFate::converges;
+    out.reason = "certified set";
+    return out;
+  }
+
+  LohnerSet<3> set = LohnerSet<3>::box(x0);
+  double t = 0, h = o.integrator.h_max;
+  double touched_at = -1;
+  std::string touched;
+  StepEnclosure<3> step;
+  while (t < o.horizon) {
+    while (t + h > o.horizon && h > o.integrator.h_min) h /= 2;
+    if (!validated_step(problem, set, t, h, o.integrator, step)) {
+      ++out.rejected;
+      h /= 2;
+      if (h < o.integrator.h_min) {
+        out.reason = fmt::format("no a-priori enclosure with h >= {} s", o.integrator.h_min);
+        break;
+      }
+      continue;
+    }
+    ++out.steps;
+    t = step.t1;
+    out.t = t;
+    out.width_end = max_width(step.end);
+    if (trace) trace(step);
+    // the enclosure over the step against the singular sets
+    if (touched_at < 0) {
+      const Interval T(step.t0, step.t1);
+      if (!inside_domain(step.over))
+        touched = "the enclosure meets |eps_i| = pi/2 or delta_hat = 0";
+      else if (sensing && sign(problem.force(step.over, T)) != f_sign0)
+        touched = "the enclosure meets f = 0";
+      if (!touched.empty()) touched_at = t;
+    }
+    if (touched_at < 0 && in_certified(step.end)) {
+      out.fate = BoxFate::converges;
+      out.reason = "certified set";
+      return out;
+    }
+    if (beyond_boundary(step.end)) {
+      out.fate = BoxFate::fails;
+      out.reason = "crossed |eps_i| = pi/2";
+      return out;
+    }
+    if (sensing && sign(problem.force(step.end, Interval(t))) == -f_sign0) {
+      out.fate = BoxFate::fails;
+      out.reason = "crossed f = 0";
+      return out;
+    }
+    if (touched_at >= 0 && t - touched_at >= o.after_touch) {
+      out.reason = touched + fmt::format(" at t <= {} s", touched_at);
+      return out;
+    }
+    if (out.width_end > o.max_width || !std::isfinite(out.width_end)) {
+      out.reason = fmt::format("enclosure wider than {}", o.max_width);
+      return out;
+    }
+    h = std::min(2 * h, o.integrator.h_max);
+  }
+  if (out.reason.empty()) out.reason = touched_at >= 0 ? touched + fmt::format(" at t <= {} s", touched_at) : "horizon";
+  return out;
+}
+
+std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
+                                    const ReachOptions& o,
+                                    const std::function<void(const std::vector<ProvenBox>&)>& progress) {
+  o.validate();
+  for (int i = 0; i < 3; ++i)
+    if (!(root.lo[i] <= root.hi[i]) || !std::isfinite(root.lo[i]) || !std::isfinite(root.hi[i]))
+      throw std::invalid_argument(fmt::format("box coordinate {} must be finite with lo <= hi, got [{}, {}]", i,
+                                              root.lo[i], root.hi[i]));
+  if (!(root.lo[2] > 0)) throw std::invalid_argument(fmt::format("box d_hat must be > 0, got {}", root.lo[2]));
+  std::vector<ProvenBox> leaves;
+  std::vector<std::pair<InitialBox, int>> stack{{root, 0}};
+  while (!stack.empty()) {
+    auto [b, depth] = stack.back();
+    stack.pop_back();
+    ProvenBox pb{b, depth, prove_box(problem, b, c_lo, o)};
+    if (pb.outcome.fate == BoxFate::unresolved && depth < o.max_depth) {
+      int k = 0;
+      double best = -1;
+      for (int i = 0; i < 3; ++i) {
+        const double scale = root.hi[i] - root.lo[i];
+        const double w = scale > 0 ? (b.hi[i] - b.lo[i]) / scale : 0;
+        if (w > best) best = w, k = i;
+      }
+      const double at = 0.5 * b.lo[k] + 0.5 * b.hi[k];
+      if (at > b.lo[k] && at < b.hi[k]) {
+        InitialBox left = b, right = b;
+        left.hi[k] = at;
+        right.lo[k] = at;
+        stack.push_back({right, depth + 1});  // left is popped first
+        stack.push_back({left, depth + 1});
+        continue;
+      }
+    }
+    leaves.push_back(std::move(pb));
+    if (progress) progress(leaves);
+  }
+  return leaves;
+}
+
+}  // namespace comanip::verify

@@ -1,0 +1,114 @@
+#pragma once
+// Proven fates of boxes of initial states (eps1(0), eps2(0), d_hat(0)) of the
+// reduced closed loop (39), by validated integration (verify/validated.hpp).
+//
+// A box is proven to converge when, at some time t*, the enclosure of all its
+// solutions lies in the proven certified set {V_w < c_lo} (verify/prover.hpp) and the
+// enclosures of every step before t* (the a-priori enclosures over [t, t + h]) stay
+// off every singular set and the validity boundary: |eps_i| < pi/2 (cos eps_i != 0),
+// delta_hat > 0, and f != 0 (with sensing (44)). From t* on the Lyapunov argument of
+// docs/roa.md §3 applies to every solution: eps -> 0 with delta_hat bounded.
+// A box is proven to fail when every solution provably crossed a boundary: the
+// end-of-step enclosure lies entirely beyond |eps_i| = pi/2, or (sensing (44)) f has
+// a certain sign on the box at t = 0 and the opposite certain sign on the enclosure
+// later (the right-hand side (39) is smooth across both, so the enclosure is valid
+// there). Anything else is unresolved.
+//
+// Scope: the adaptive law must be on from t = 0 and never off, v_o^d constant and
+// phi_dot^d constant or a sinusoid (the series of other signals are not written);
+// otherwise std::invalid_argument. The dynamics use delta = 1/d rounded to double,
+// as every floating-point integrator of comanip does.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "comanip/model/coordination.hpp"
+#include "comanip/model/parameters.hpp"
+#include "comanip/model/reduced.hpp"
+#include "comanip/verify/taylor.hpp"
+#include "comanip/verify/validated.hpp"
+
+namespace comanip::verify {
+
+/// The reduced closed loop (39) on Taylor series: state (eps1, eps2, delta_hat), the
+/// model's psi() (coordination.hpp) and adaptive_law() (reduced.hpp) instantiated as written.
+struct ReducedSeriesProblem {
+  static constexpr int dim = 3;
+  ModelParams p;
+  double delta = 0;
+
+  explicit ReducedSeriesProblem(ModelParams params);  ///< throws std::invalid_argument outside the scope
+
+  template <class C>
+  Series<C> signal(const Signal& s, const Series<C>& t) const {
+    if (s.kind == Signal::Kind::constant) return Series<C>(t.size(), C(s.value));
+    return s.value + s.amplitude * sin(s.omega * t + s.phase);
+  }
+
+  template <class C>
+  void rhs(const Series<C>& t, const std::array<Series<C>, dim>& x, std::array<Series<C>, dim>& dx) const {
+    const Series<C> w = signal(p.motion.phi_dot, t);
+    const Errors<Series<C>> e{x[0], x[1], 0.5 * w / x[2], p.motion.v_o.value};  // (17), (32)
+    const Series<C> ps = psi(e, p.force, p.variants.psi);
+    adaptive_law(x[0], x[1], x[2], ps, delta, p.adapt, dx[0], dx[1], dx[2]);
+  }
+
+  /// phi_dot^d over the time interval t.
+  Interval phi_dot(const Interval& t) const;
+  /// The interaction force f (23) over a box of states and times.
+  Interval force(const IVec<3>& x, const Interval& t) const;
+};
+
+struct ReachOptions {
+  double horizon = 300.0;     ///< longest validated integration [s]
+  double max_width = 0.5;     ///< stop (unresolved) when an enclosure component is wider [rad, 1/m]
+  double after_touch = 5.0;   ///< after touching a set, integrate this much longer for a proof of failure [s]
+  bool ideal_sensing = false; ///< the arms know eps: f = 0 is no singular set
+  int max_depth = 6;          ///< bisection depth limit (prove_region)
+  ValidatedOptions integrator;
+  void validate() const;      ///< throws std::invalid_argument naming the field
+};
+
+enum class BoxFate { converges, fails, unresolved };
+const char* to_string(BoxFate f);
+
+struct BoxOutcome {
+  BoxFate fate = BoxFate::unresolved;
+  std::string reason;   ///< "certified set" / which set was crossed / why unresolved
+  double t = 0;         ///< time of the proof, or where the integration stopped [s]
+  long steps = 0;       ///< accepted validated steps
+  long rejected = 0;    ///< steps retried with h / 2
+  double width_end = 0; ///< max component width of the last enclosure
+};
+
+/// A box of initial states (eps1, eps2, d_hat) [rad, rad, m]: lo <= hi componentwise.
+struct InitialBox {
+  std::array<double, 3> lo{}, hi{};
+  double volume() const;
+};
+
+/// The state box (eps1, eps2, delta_hat = 1 / d_hat), outward rounded.
+IVec<3> state_box(const InitialBox& b);
+
+/// Proves the fate of one box against the proven level c_lo. trace (optional) receives
+/// every accepted step's enclosures.
+BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box, double c_lo,
+                     const ReachOptions& options,
+                     const std::function<void(const StepEnclosure<3>&)>& trace = {});
+
+struct ProvenBox {
+  InitialBox box;
+  int depth = 0;
+  BoxOutcome outcome;
+};
+
+/// Bisection: a box neither converging nor failing is split in half along its widest
+/// coordinate (relative to the root box) until options.max_depth; leaves in depth-first
+/// order (the same for every run). progress(leaves done, volume resolved fraction).
+std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
+                                    const ReachOptions& options,
+                                    const std::function<void(const std::vector<ProvenBox>&)>& progress = {});
+
+}  // namespace comanip::verify

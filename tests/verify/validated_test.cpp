@@ -1,0 +1,213 @@
+// The validated integrator (verify/taylor.hpp, verify/validated.hpp) on problems with
+// known solutions, and on the reduced closed loop (39) against CVODE.
+#include <gtest/gtest.h>
+#include <mpfi.h>
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <random>
+
+#include "comanip/integrate/integrate.hpp"
+#include "comanip/io/scenarios.hpp"
+#include "comanip/model/reduced.hpp"
+#include "comanip/verify/reach.hpp"
+#include "comanip/verify/taylor.hpp"
+#include "comanip/verify/validated.hpp"
+
+namespace comanip::verify {
+namespace {
+
+Interval exp(const Interval& a) {
+  Interval r;
+  mpfi_exp(r.get(), a.get());
+  return r;
+}
+
+bool meets(const Interval& a, const Interval& b) { return !intersect(a, b).is_empty(); }
+
+TEST(Series, CoefficientsOfKnownFunctions) {
+  const std::size_t n = 8;
+  const double t0 = 0.7;
+  const auto t = Series<Interval>::variable(n, Interval(t0));
+  // sin(t0 + tau): coefficients sin^(k)(t0) / k!, derivatives cycling sin, cos, -sin, -cos
+  const auto [s, c] = sin_cos(t);
+  double fact = 1;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k > 0) fact *= static_cast<double>(k);
+    const Interval ds[4] = {sin(Interval(t0)), cos(Interval(t0)), -sin(Interval(t0)), -cos(Interval(t0))};
+    EXPECT_TRUE(meets(s[k], ds[k % 4] / fact)) << k;
+    EXPECT_TRUE(meets(c[k], ds[(k + 1) % 4] / fact)) << k;
+    EXPECT_LT(width(s[k]), 1e-14);
+  }
+  // 1 / (1 - tau) = sum tau^k ; (1 + tau)^2 = 1 + 2 tau + tau^2
+  const auto tau = Series<Interval>::variable(n, Interval(0.0));
+  const auto g = 1.0 / (1.0 - tau);
+  for (std::size_t k = 0; k < n; ++k) EXPECT_TRUE(contains(g[k], 1.0)) << k;
+  const auto q = (1.0 + tau) * (1.0 + tau);
+  EXPECT_TRUE(contains(q[0], 1.0) && contains(q[1], 2.0) && contains(q[2], 1.0) && contains(q[3], 0.0));
+}
+
+/// x' = -lambda x
+struct Decay {
+  static constexpr int dim = 1;
+  double lambda = 0.8;
+  template <class C>
+  void rhs(const Series<C>&, const std::array<Series<C>, 1>& x, std::array<Series<C>, 1>& dx) const {
+    dx[0] = -lambda * x[0];
+  }
+};
+
+/// x' = v, v' = -x + A sin(w t): forced harmonic oscillator (time enters through its series)
+struct Oscillator {
+  static constexpr int dim = 2;
+  double A = 0.3, w = 2.0;
+  template <class C>
+  void rhs(const Series<C>& t, const std::array<Series<C>, 2>& x, std::array<Series<C>, 2>& dx) const {
+    dx[0] = x[1];
+    dx[1] = -1.0 * x[0] + A * sin(w * t);
+  }
+  /// The exact solution from (x0, v0) at t = 0, on intervals:
+  /// x = x0 cos t + (v0 - A w / (1 - w^2)) sin t + A / (1 - w^2) sin(w t).
+  std::array<Interval, 2> exact(const Interval& x0, const Interval& v0, double t) const {
+    const Interval T(t), k = Interval(A) / (1.0 - Interval(w) * w), b = v0 - k * w;
+    return {x0 * cos(T) + b * sin(T) + k * sin(w * T), -(x0 * sin(T)) + b * cos(T) + k * w * cos(w * T)};
+  }
+};
+
+template <class P>
+std::vector<StepEnclosure<P::dim>> run(const P& p, const IVec<P::dim>& x0, double horizon, const ValidatedOptions& o) {
+  LohnerSet<P::dim> set = LohnerSet<P::dim>::box(x0);
+  std::vector<StepEnclosure<P::dim>> steps;
+  double t = 0, h = o.h_max;
+  while (t < horizon) {
+    while (t + h > horizon) h /= 2;
+    StepEnclosure<P::dim> s;
+    if (!validated_step(p, set, t, h, o, s)) {
+      h /= 2;
+      if (h < o.h_min) break;
+      continue;
+    }
+    t = s.t1;
+    steps.push_back(s);
+  }
+  return steps;
+}
+
+TEST(Validated, EnclosesExponentialDecayOfABox) {
+  const Decay p;
+  ValidatedOptions o;
+  o.order = 8;
+  const auto steps = run(p, IVec<1>{Interval(0.9, 1.1)}, 10.0, o);
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(steps.back().t1, 10.0);
+  for (const auto& s : steps) {
+    const Interval e = exp(Interval(-p.lambda) * s.t1), e0 = exp(Interval(-p.lambda) * s.t0);
+    // the exact images of the box's ends, 0.9 e^{-lambda t} and 1.1 e^{-lambda t}, lie in the
+    // enclosure, and it is not wider than their distance and the remainder (linear flow: no wrapping)
+    EXPECT_TRUE(meets(e * 0.9, s.end[0]) && meets(e * 1.1, s.end[0])) << s.t1;
+    EXPECT_LT(width(s.end[0]), (e * 0.2).hi() * (1 + 1e-6)) << s.t1;
+    // the a-priori enclosure holds the solutions over the whole step
+    EXPECT_TRUE(meets(e0 * 1.1, s.over[0]) && meets(e * 0.9, s.over[0])) << s.t1;
+  }
+}
+
+TEST(Validated, EnclosesTheForcedOscillatorExactly) {
+  const Oscillator p;
+  ValidatedOptions o;
+  o.order = 10;
+  o.h_max = 0.25;
+  const Interval x0(0.5), v0(-0.2);
+  const auto steps = run(p, IVec<2>{x0, v0}, 20.0, o);
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(steps.back().t1, 20.0);
+  for (const auto& s : steps) {
+    const auto ex = p.exact(x0, v0, s.t1);
+    EXPECT_TRUE(meets(ex[0], s.end[0]) && meets(ex[1], s.end[1])) << s.t1;
+    EXPECT_LT(width(s.end[0]), 1e-9) << s.t1;  // a point start stays a thin enclosure
+  }
+  // a box start: every corner's exact image lies in the enclosure at the end
+  const auto box = run(p, IVec<2>{Interval(0.4, 0.6), Interval(-0.3, -0.1)}, 20.0, o);
+  ASSERT_EQ(box.back().t1, 20.0);
+  for (double a : {0.4, 0.6})
+    for (double b : {-0.3, -0.1}) {
+      const auto ex = p.exact(Interval(a), Interval(b), 20.0);
+      EXPECT_TRUE(subset(ex[0], box.back().end[0]) && subset(ex[1], box.back().end[1])) << a << " " << b;
+    }
+  // rotation is linear: Lohner's QR keeps the enclosure near the rotated box (width sqrt(2) * 0.2 at most)
+  EXPECT_LT(width(box.back().end[0]), 0.2 * std::sqrt(2.0) * 1.01);
+}
+
+TEST(Validated, PointEnclosureShrinksWithTheStepAtTheOrder) {
+  const Decay p;
+  auto width_at_1 = [&](double h, int order) {
+    ValidatedOptions o;
+    o.order = order;
+    o.h_max = h;
+    const auto steps = run(p, IVec<1>{Interval(1.0)}, 1.0, o);
+    EXPECT_EQ(steps.back().t1, 1.0);
+    return width(steps.back().end[0]);
+  };
+  const int order = 3;
+  const double w1 = width_at_1(0x1p-3, order), w2 = width_at_1(0x1p-4, order);
+  // the remainder of order p + 1 per step over 1/h steps: width ~ h^p at least
+  EXPECT_GT(w1 / w2, std::exp2(order)) << w1 << " " << w2;
+  // and a higher order at the same step is tighter
+  EXPECT_LT(width_at_1(0x1p-3, 6), w1 / 100);
+}
+
+/// The reduced closed loop: enclosures of a small box around the Fig. 9 start hold
+/// CVODE trajectories from random points of it at every step end.
+TEST(Validated, ReducedModelEnclosuresHoldCvodeTrajectories) {
+  Config c = scenario("fig9");
+  const ReducedSeriesProblem problem(c.params);
+  InitialBox box{{-0.004, -0.003, 0.199}, {0.003, 0.004, 0.201}};
+  ValidatedOptions o;
+  o.order = 8;
+  const double horizon = 8.0;
+  const auto steps = run(problem, state_box(box), horizon, o);
+  ASSERT_FALSE(steps.empty());
+  ASSERT_EQ(steps.back().t1, horizon);
+  ReducedModel model(c.params);
+  IntegratorOptions io;
+  io.rtol = 1e-12;
+  io.atol = 1e-14;
+  io.horizon = horizon;
+  io.dt_out = 0x1p-6;  // every step end (dyadic, >= 1/64 here) is an output time
+  std::mt19937_64 rng(15);
+  long checked = 0;
+  for (int k = 0; k < 6; ++k) {
+    std::array<double, 3> s{};
+    for (int i = 0; i < 3; ++i) s[i] = std::uniform_real_distribution<double>(box.lo[i], box.hi[i])(rng);
+    if (k == 0) s = {box.lo[0], box.hi[1], box.hi[2]};  // a corner
+    std::map<double, ReducedModel::State> at;
+    integrate(model, ReducedModel::initial_state({s[0], s[1], s[2], 0.0}), io, Backend::cvode,
+              [&](double t, const ReducedModel::State& x) { at[t] = x; });
+    for (const auto& st : steps) {
+      auto it = at.find(st.t1);
+      if (it == at.end()) continue;
+      for (int i = 0; i < 3; ++i) {
+        // CVODE's own error: its tolerances, times the 1e3 steps it takes at most here
+        const double tol = 1e3 * (io.atol + io.rtol * std::abs(it->second[i]));
+        EXPECT_LE(st.end[i].lo() - tol, it->second[i]) << "t " << st.t1 << " component " << i;
+        EXPECT_GE(st.end[i].hi() + tol, it->second[i]) << "t " << st.t1 << " component " << i;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(checked, 6 * 3 * 10);
+}
+
+TEST(Validated, RejectsBadOptions) {
+  ValidatedOptions o;
+  o.h_max = 0.3;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = {};
+  o.order = 0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  Config c = scenario("fig7");  // the adaptive law switches on at t = 1 s: out of scope
+  EXPECT_THROW(ReducedSeriesProblem{c.params}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace comanip::verify
