@@ -23,8 +23,8 @@ namespace {
 struct ProveOptions {
   ConfigOptions config;
   std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", out = "prove.csv", trace;
-  double horizon = 300, h_max = 0.5, max_width = 0.5, after_touch = 5;
-  int order = 12, depth = 6;
+  double horizon = 300, h_max = 0.5, max_width = 4, after_touch = 5;
+  int order = 8, depth = 6;
   bool ideal_sensing = false;
 };
 

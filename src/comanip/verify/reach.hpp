@@ -63,7 +63,7 @@ struct ReducedSeriesProblem {
 
 struct ReachOptions {
   double horizon = 300.0;     ///< longest validated integration [s]
-  double max_width = 0.5;     ///< stop (unresolved) when an enclosure component is wider [rad, 1/m]
+  double max_width = 4.0;     ///< stop (unresolved) when an enclosure component is wider [rad, 1/m]
   double after_touch = 5.0;   ///< after touching a set, integrate this much longer for a proof of failure [s]
   bool ideal_sensing = false; ///< the arms know eps: f = 0 is no singular set
   int max_depth = 6;          ///< bisection depth limit (prove_region)

@@ -46,7 +46,7 @@ template <int N>
 using DMat = std::array<std::array<double, N>, N>;
 
 struct ValidatedOptions {
-  int order = 12;                ///< Taylor order p
+  int order = 8;                 ///< Taylor order p (12 or 16 cost more: the first-order a-priori enclosure limits h)
   double h_max = 0.5;            ///< largest step [s] (a power of two)
   double h_min = 0x1p-16;        ///< below it a step fails [s]
   int apriori_iterations = 12;   ///< Picard iterations with inflation per attempt
