@@ -92,10 +92,10 @@ int run_prove(const ProveOptions& o) {
     });
     trace_file->write(text);
   }
-  long last_report = 0;
+  double last_report = 0;
   const auto leaves = verify::prove_region(problem, root, cert.level, ro, [&](const std::vector<verify::ProvenBox>& done) {
-    if (static_cast<long>(done.size()) - last_report >= 16) {
-      last_report = static_cast<long>(done.size());
+    if (seconds() - last_report >= 2) {  // a line every 2 s at most, after a leaf
+      last_report = seconds();
       double v[3]{};
       for (const auto& b : done) v[static_cast<int>(b.outcome.fate)] += b.box.volume();
       const double total = root.volume() > 0 ? root.volume() : 1;
