@@ -38,6 +38,20 @@ find_package(OpenMP)
 if(NOT OpenMP_CXX_FOUND)
   message(FATAL_ERROR "comanip needs OpenMP: install the Debian package 'libgomp1' (part of g++)")
 endif()
+# Rigorous interval arithmetic for the certified-set prover (src/comanip/verify/):
+# MPFI (no CMake or pkg-config file in Debian 12) over MPFR and GMP.
+find_path(MPFI_INCLUDE_DIR mpfi.h)
+find_library(MPFI_LIBRARY mpfi)
+if(NOT MPFI_INCLUDE_DIR OR NOT MPFI_LIBRARY)
+  message(FATAL_ERROR "comanip needs MPFI: install the Debian package 'libmpfi-dev' (or run scripts/install-deps.sh)")
+endif()
+# Plain library paths (not pkg-config's imported target) so that the exported
+# package (cmake/install.cmake) carries them to a user's link line too.
+find_library(MPFR_LIBRARY mpfr REQUIRED)
+find_library(GMP_LIBRARY gmp REQUIRED)
+add_library(comanip_mpfi INTERFACE)
+target_include_directories(comanip_mpfi INTERFACE ${MPFI_INCLUDE_DIR})
+target_link_libraries(comanip_mpfi INTERFACE ${MPFI_LIBRARY} ${MPFR_LIBRARY} ${GMP_LIBRARY})
 if(COMANIP_MPI)
   find_package(MPI COMPONENTS CXX)
   if(NOT MPI_CXX_FOUND)
