@@ -16,6 +16,7 @@
 #include "comanip/io/csv.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/simulate.hpp"
+#include "comanip/verify/prover.hpp"
 #include "comanip/version.hpp"
 #include "common.hpp"
 
@@ -33,6 +34,7 @@ struct RoaOptions {
   std::uint64_t seed = 1;
   double tol_eps_deg = 0.5, tol_d = 0.02;
   bool resume = false, no_stop = false, ideal_sensing = false, no_lanes = false;
+  std::string certificate;  ///< where to write the proof of c_lo (empty: not written)
 };
 
 Range parse_range(const std::string& name, const std::string& s, double scale) {
@@ -73,7 +75,8 @@ std::array<long, 3> parse_grid(const std::string& s) {
   return g;
 }
 
-std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cert, const std::string& lanes) {
+std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cert, const std::string& lanes,
+                   const std::string& certificate) {
   Metadata m{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "roa"},
              {"scenario", c.scenario}, {"roa.sampler", to_string(spec.sampler)},
              {"roa.samples", std::to_string(spec.size())}, {"roa.seed", std::to_string(spec.seed)},
@@ -85,9 +88,13 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
              {"roa.stop_certified", spec.stop_certified ? "true" : "false"},
              {"roa.ideal_sensing", spec.ideal_sensing ? "true" : "false"},
              {"roa.integrator", to_string(spec.backend)}, {"roa.lanes", lanes},
-             {"certified.level", fmt::format("{}", cert.level)}, {"certified.level_eps", fmt::format("{}", cert.level_eps)},
+             {"certified.level", fmt::format("{}", cert.level)}, {"certified.upper", fmt::format("{}", cert.upper)},
+             {"certified.gap", fmt::format("{:.3g}", cert.gap)}, {"certified.boxes", std::to_string(cert.boxes)},
+             {"certified.binding", cert.binding.empty() ? "none" : cert.binding}, {"certified.method", cert.method},
+             {"certified.certificate", certificate.empty() ? "none (--certificate FILE writes it)" : certificate},
+             {"certified.level_eps", fmt::format("{}", cert.level_eps)},
              {"certified.level_delta", fmt::format("{}", cert.level_delta)},
-             {"certified.level_force", fmt::format("{}", cert.level_force)}, {"certified.refine", cert.refine}};
+             {"certified.level_force_sampled", fmt::format("{}", cert.level_force)}, {"certified.refine", cert.refine}};
   for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
   std::string s;
   for (const auto& [k, v] : m) s += fmt::format("# {}: {}\n", k, v);
@@ -152,8 +159,10 @@ std::string summary_markdown(const RoaSummary& s, const CertifiedSet& cert, cons
                     pct(s.in_43, s.total), pct(s.in_43_converged, s.converged));
   md += fmt::format("- inside the certified set V_w < c* = {:.6g}: {} ({:.2f} % of samples, {:.2f} % of converged)\n",
                     cert.level, s.in_certified, pct(s.in_certified, s.total), pct(s.in_certified_converged, s.converged));
-  md += fmt::format("- c* = min(pi^2/8 = {:.6g}, delta^2/(2 k_delta) = {:.6g}, min V_w on f = 0: {:.6g})\n",
-                    cert.level_eps, cert.level_delta, cert.level_force);
+  md += fmt::format("- c* proved >= {:.10g} by {} ({} boxes, binding set: {}); attained <= {:.10g} (gap {:.3g}); "
+                    "pi^2/8 = {:.6g}, delta^2/(2 k_delta) = {:.6g}, sampled min V_w on f = 0: {:.6g}\n",
+                    cert.level, cert.method, cert.boxes, cert.binding.empty() ? "none" : cert.binding, cert.upper,
+                    cert.gap, cert.level_eps, cert.level_delta, cert.level_force);
   md += fmt::format("- counterexamples to (43) (inside (43), then singular, domain exit or solver failure): {}; "
                     "inside (43) and undecided at the horizon: {}\n",
                     s.in_43_failed, s.in_43 - s.in_43_converged - s.in_43_failed);
@@ -225,7 +234,16 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.backend = c.backend;  // --set run.integrator=odeint (or dop853) for the fast path
   RoaSweep sweep(c.params, c.integrator, spec);
   const CertifiedSet& cert = sweep.certified();
-  const std::string head = header(c, spec, cert, sweep.lanes() ? batch::kernel_name(batch::Kernel::best) : "off");
+  const std::string head =
+      header(c, spec, cert, sweep.lanes() ? batch::kernel_name(batch::Kernel::best) : "off", o.certificate);
+  if (!o.certificate.empty() && ranks.rank == 0) {
+    if (!cert.proof) throw std::invalid_argument(fmt::format("--certificate: no certified set to prove: {}", cert.method));
+    std::ostringstream text;
+    verify::write_certificate(*cert.proof, text);
+    AtomicFile cf(o.certificate);
+    cf.write(text.str());
+    cf.commit();
+  }
   const std::string partial = o.out + ".partial";
   const long chunk = sweep.lanes() ? 4096 : 1024;  // the lanes drain at a chunk's end: fewer, longer chunks
   const long total = sweep.size();
@@ -279,7 +297,7 @@ int run_roa_cmd(const RoaOptions& o) {
                100.0 * static_cast<double>(done) / static_cast<double>(total), rate,
                static_cast<double>(total - done) / std::max(rate, 1e-9));
   };
-  fmt::print(stderr, "comanip roa: {} samples ({}) on {} process(es), certified level c* = {:.6g}, starting at {}\n",
+  fmt::print(stderr, "comanip roa: {} samples ({}) on {} process(es), certified level (proved) c_lo = {:.10g}, starting at {}\n",
              total, to_string(spec.sampler), ranks.size, cert.level, first);
   for (long start = first, k = 0; start < total; start += chunk, ++k) {
     std::string text;
@@ -330,6 +348,7 @@ std::function<int()> add_roa(CLI::App& app) {
                 "with run.integrator = odeint or dop853: one trajectory at a time instead of SIMD lanes (AVX2 / AVX-512)");
   sub->add_flag("--resume", o->resume, "continue OUT.partial from an interrupted run with the same settings");
   sub->add_option("--out", o->out, "output CSV")->capture_default_str();
+  sub->add_option("--certificate", o->certificate, "also write the proof of the certified level (comanip check reads it)");
   return [o] { return run_roa_cmd(*o); };
 }
 
