@@ -24,7 +24,13 @@ int run_certify(const CertifyOptions& o) {
   const Config c = o.config.build();
   if (!(o.rel_gap > 0) || !(o.rel_gap < 1))
     throw std::invalid_argument(fmt::format("--rel-gap must be in (0, 1), got {}", o.rel_gap));
-  AtomicFile file(o.out);  // checks the directory is writable before any work
+  // Bad input before any work: the problem (motion enclosure, window), then the output's directory.
+  const auto& a = c.params.adapt;
+  if (!a.enabled || std::isfinite(a.t_off))
+    throw std::invalid_argument(fmt::format(
+        "adapt.t_off = {}: V_w decreases only while adapting, so there is no certified set to prove", a.t_off));
+  verify::level_problem(c.params, c.integrator.horizon, o.ideal_sensing);
+  AtomicFile file(o.out);
   fmt::print(stderr, "comanip certify: proving c* for d = {} m, k_delta = {}, sensing {} ...\n", c.params.plant.d,
              c.params.adapt.k_delta, o.ideal_sensing ? "ideal" : "(44)");
   const CertifiedSet cert = certified_set(c.params, c.integrator.horizon, o.ideal_sensing, o.rel_gap);

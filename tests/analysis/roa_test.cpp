@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <random>
@@ -93,11 +94,19 @@ TEST(Certified, LevelIsTheSmallestOfItsThreeBounds) {
   EXPECT_DOUBLE_EQ(cert.level_delta, delta * delta / (2 * c.params.adapt.k_delta));
   EXPECT_LE(cert.level, std::min({cert.level_eps, cert.level_delta, cert.level_force}));
   EXPECT_GT(cert.level, 0.99 * std::min({cert.level_eps, cert.level_delta, cert.level_force}));
+  // The level is the prover's c_lo: below the attained c_hi within the gap, and
+  // c_hi no worse than the sampled (BOBYQA) minimum it was seeded with.
+  EXPECT_EQ(cert.method.rfind("interval branch and bound (MPFI", 0), 0u) << cert.method;
+  EXPECT_EQ(cert.binding, "force");
+  EXPECT_LE(cert.level, cert.upper);
+  EXPECT_LE(cert.gap, 1e-6);
+  EXPECT_LE(cert.upper, cert.level_force * (1 + 4 * std::numeric_limits<double>::epsilon()));
+  EXPECT_GT(cert.boxes, 3);
   // The witness lies on the bound it names.
   EXPECT_NEAR(lyapunov(cert.witness[0], cert.witness[1], cert.witness[2], delta, c.params.adapt.k_delta),
               cert.level_force, 1e-12);
-  std::printf("[ measured ] fig8 c* = %.6g (pi^2/8 = %.6g, delta^2/(2 k_delta) = %.6g, force = %.6g at eps = (%.3f, %.3f) deg, d_hat = %.4f m)\n",
-              cert.level, cert.level_eps, cert.level_delta, cert.level_force, cert.witness[0] * 180 / std::numbers::pi,
+  std::printf("[ measured ] fig8 c_lo = %.10g, c_hi = %.10g, %ld boxes (pi^2/8 = %.6g, delta^2/(2 k_delta) = %.6g, force = %.6g at eps = (%.3f, %.3f) deg, d_hat = %.4f m)\n",
+              cert.level, cert.upper, cert.boxes, cert.level_eps, cert.level_delta, cert.level_force, cert.witness[0] * 180 / std::numbers::pi,
               cert.witness[1] * 180 / std::numbers::pi, 1 / cert.witness[2]);
 }
 

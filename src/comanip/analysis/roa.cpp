@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <mutex>
 #include <nlopt.hpp>
 #include <numbers>
 #include <omp.h>
@@ -126,7 +127,9 @@ bool CertifiedSet::contains(double eps1, double eps2, double delta_hat, const Mo
   return lyapunov(eps1, eps2, delta_hat, 1.0 / p.plant.d, p.adapt.k_delta) < level;
 }
 
-CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing, double rel_gap) {
+namespace {
+
+CertifiedSet compute_certified_set(const ModelParams& p, double horizon, bool ideal_sensing, double rel_gap) {
   CertifiedSet c;
   c.ideal_sensing = ideal_sensing;
   const double delta = 1.0 / p.plant.d, kd = p.adapt.k_delta;
@@ -222,6 +225,39 @@ CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sens
   c.binding = proof->binding;
   c.method = "interval branch and bound (" + proof->arithmetic + ")";
   c.proof = std::move(proof);
+  return c;
+}
+
+/// Everything compute_certified_set() reads, as numbers; empty for a custom signal.
+std::vector<double> certified_key(const ModelParams& p, double horizon, bool ideal_sensing, double rel_gap) {
+  std::vector<double> k{p.plant.d, p.adapt.k_delta, p.force.k_p1, p.force.k_p2, p.force.f_d, p.adapt.t_on,
+                        p.adapt.t_off, double(p.adapt.enabled), horizon, double(ideal_sensing), rel_gap};
+  for (const Signal* s : {&p.motion.v_o, &p.motion.phi_dot}) {
+    if (s->kind == Signal::Kind::custom) return {};
+    k.insert(k.end(), {double(static_cast<int>(s->kind)), s->value, s->amplitude, s->omega, s->phase, s->t_step});
+  }
+  return k;
+}
+
+}  // namespace
+
+CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sensing, double rel_gap) {
+  // The same parameters give the same set: tune asks again for every gain vector
+  // that keeps d, k_delta, k_p, f^d and the motion (c* does not depend on k_eps).
+  static std::mutex mutex;
+  static std::vector<std::pair<std::vector<double>, CertifiedSet>> memo;  // the last 64, oldest first
+  const std::vector<double> key = certified_key(p, horizon, ideal_sensing, rel_gap);
+  if (!key.empty()) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& [k, c] : memo)
+      if (k == key) return c;
+  }
+  CertifiedSet c = compute_certified_set(p, horizon, ideal_sensing, rel_gap);
+  if (!key.empty()) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (memo.size() >= 64) memo.erase(memo.begin());
+    memo.emplace_back(key, c);
+  }
   return c;
 }
 
