@@ -90,6 +90,19 @@ struct Gradient {
   Gradient& operator+=(const Gradient& b) { return *this = *this + b; }
   Gradient& operator-=(const Gradient& b) { return *this = *this - b; }
 
+  /// cos(a) and sin(a) from their values' enclosures c = cos(a.v), s = sin(a.v),
+  /// computed once by the caller (the trigonometry dominates the prover's time).
+  friend std::array<Gradient, 2> cos_sin(const Gradient& a, const Interval& c, const Interval& s) {
+    std::array<Gradient, 2> r;
+    r[0].v = c;
+    r[1].v = s;
+    const Interval minus_s = -s;
+    for (int j = 0; j < N; ++j) {
+      r[0].d[j] = a.d[j] * minus_s;
+      r[1].d[j] = a.d[j] * c;
+    }
+    return r;
+  }
   friend Gradient sin(const Gradient& a) {
     Gradient r;
     r.v = sin(a.v);

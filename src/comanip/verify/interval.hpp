@@ -39,19 +39,19 @@ class Interval {
     init();
     mpfi_set(x_, o.x_);
   }
-  Interval(Interval&& o) noexcept {
+  Interval(Interval&& o) noexcept {  // a copy: the endpoints live in this object
     init();
-    mpfi_swap(x_, o.x_);
+    mpfi_set(x_, o.x_);
   }
   Interval& operator=(const Interval& o) {
     if (this != &o) mpfi_set(x_, o.x_);
     return *this;
   }
   Interval& operator=(Interval&& o) noexcept {
-    mpfi_swap(x_, o.x_);
+    if (this != &o) mpfi_set(x_, o.x_);
     return *this;
   }
-  ~Interval() { mpfi_clear(x_); }
+  ~Interval() = default;  // nothing to free: see init()
 
   static Interval pi() {
     Interval r;
@@ -128,8 +128,13 @@ class Interval {
   friend bool possibly_le(const Interval& a, const Interval& b) { return a.is_nan() || b.is_nan() || a.lo() <= b.hi(); }
 
  private:
+  /// The endpoints' significands live in limbs_ (MPFR's custom interface), so an
+  /// interval costs no allocation: the prover makes millions of temporaries.
   void init() {
-    mpfi_init2(x_, precision);
+    mpfr_custom_init(&limbs_[0], precision);
+    mpfr_custom_init_set(&x_->left, MPFR_NAN_KIND, 0, precision, &limbs_[0]);
+    mpfr_custom_init(&limbs_[1], precision);
+    mpfr_custom_init_set(&x_->right, MPFR_NAN_KIND, 0, precision, &limbs_[1]);
   }
   template <class F>
   static Interval apply(F&& f) {
@@ -137,6 +142,8 @@ class Interval {
     std::forward<F>(f)(r.x_);
     return r;
   }
+  static_assert(precision <= GMP_NUMB_BITS, "one limb per endpoint");
+  mp_limb_t limbs_[2];
   mpfi_t x_;
 };
 

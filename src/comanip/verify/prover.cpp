@@ -110,7 +110,8 @@ double baumann(double lo, double hi, const Interval& g) {
   return std::clamp(c, lo, hi);
 }
 
-Eval evaluate_force(const Context& cx, const Node& n) {
+/// target: a natural bound at or above it makes the box a leaf, so the mean-value form is skipped.
+Eval evaluate_force(const Context& cx, const Node& n, double target) {
   const LevelProblem& pb = *cx.pb;
   Eval ev;
   const Box X = box_of(n);
@@ -131,11 +132,13 @@ Eval evaluate_force(const Context& cx, const Node& n) {
   const Interval dh_pos = intersect(dh, Interval(0.0, inf));
   ev.reason = Reason::natural;
   ev.bound = lyapunov(X[0], X[1], dh_pos, cx.delta, pb.k_delta).lo();
+  if (ev.bound >= target) return ev;
   // Mean-value form of g(x) = V_w(eps1, eps2, num/den) on the box.
   using G = Gradient<dims>;
   std::array<G, dims> x;
   for (int j = 0; j < dims; ++j) x[j] = G::variable(X[j], j);
-  const Trig<G> gt{cos(x[0]), sin(x[0]), cos(x[1]), sin(x[1])};
+  const auto cs1 = cos_sin(x[0], tr.c1, tr.s1), cs2 = cos_sin(x[1], tr.c2, tr.s2);
+  const Trig<G> gt{cs1[0], cs1[1], cs2[0], cs2[1]};
   const auto gz = zero_force(gt, x[2], x[3], pb.force);
   const G g = lyapunov(x[0], x[1], gz.num / gz.den, G(cx.delta), pb.k_delta);
   std::array<double, dims> c{};
@@ -158,8 +161,10 @@ Eval evaluate_force(const Context& cx, const Node& n) {
     const bool monotone = gj.lo() >= 0 || gj.hi() <= 0;
     ev.score[j] = std::isfinite(mag) ? w * (monotone ? 0.05 * (gj.hi() - gj.lo()) : mag) : w;
   }
-  ev.upper = force_point_upper(cx, c);
-  ev.upper_at = c;
+  if (ev.bound < target) {  // the box will be split: its centre may improve the incumbent
+    ev.upper = force_point_upper(cx, c);
+    ev.upper_at = c;
+  }
   return ev;
 }
 
@@ -186,8 +191,10 @@ SetProof prove_force(const Context& cx, const ProverOptions& opt, double other_u
   while (!open.empty()) {
     evs.assign(open.size(), Eval{});
     const long m = static_cast<long>(open.size());
+    const double before = std::min(incumbent, other_upper) * (1 - 0.5 * opt.rel_gap);  // only falls within the batch
 #pragma omp parallel for schedule(dynamic, 16)
-    for (long i = 0; i < m; ++i) evs[static_cast<std::size_t>(i)] = evaluate_force(cx, sp.nodes[static_cast<std::size_t>(open[i])]);
+    for (long i = 0; i < m; ++i)
+      evs[static_cast<std::size_t>(i)] = evaluate_force(cx, sp.nodes[static_cast<std::size_t>(open[i])], before);
     for (long i = 0; i < m; ++i) {
       const Eval& ev = evs[static_cast<std::size_t>(i)];
       if (ev.upper < incumbent) {
