@@ -9,3 +9,7 @@ add_executable(cli_fuzz cli_fuzz.cpp ${PROJECT_SOURCE_DIR}/analysis/main.cpp)
 target_compile_definitions(cli_fuzz PRIVATE COMANIP_NO_MAIN)
 target_link_libraries(cli_fuzz PRIVATE comanip_commands comanip_warnings)
 target_link_options(cli_fuzz PRIVATE -fsanitize=fuzzer)
+
+add_executable(certificate_fuzz certificate_fuzz.cpp)
+target_link_libraries(certificate_fuzz PRIVATE comanip::comanip comanip_warnings)
+target_link_options(certificate_fuzz PRIVATE -fsanitize=fuzzer)

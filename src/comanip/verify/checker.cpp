@@ -336,8 +336,9 @@ CheckResult check_certificate(std::istream& in) {
   res.c_lo = r.number(2, true);
   res.c_hi = r.number(4, true);
   res.binding = r.tok[6];
-  const long n_sets = static_cast<long>(r.number(8));
-  if (n_sets < 1 || n_sets > 16) r.fail("sets must be 1..16");
+  const double sets = r.number(8);
+  if (!(sets >= 1 && sets <= 16) || sets != std::floor(sets)) r.fail("sets must be an integer 1..16");
+  const long n_sets = static_cast<long>(sets);
 
   std::map<std::string, int> seen_kind;
   double min_lower = HUGE_VAL, min_upper = HUGE_VAL;
