@@ -157,7 +157,7 @@ std::string summary_markdown(const RoaSummary& s, const CertifiedSet& cert, cons
   md += fmt::format("\n- samples: {}; converged (incl. certified): {} ({:.2f} %)\n", s.total, s.converged, pct(s.converged, s.total));
   md += fmt::format("- inside (43): {} ({:.2f} % of samples); (43) covers {:.2f} % of the converged samples\n", s.in_43,
                     pct(s.in_43, s.total), pct(s.in_43_converged, s.converged));
-  md += fmt::format("- inside the certified set V_w < c* = {:.6g}: {} ({:.2f} % of samples, {:.2f} % of converged)\n",
+  md += fmt::format("- inside the certified set V_w < c_lo = {:.10g} (proved): {} ({:.2f} % of samples, {:.2f} % of converged)\n",
                     cert.level, s.in_certified, pct(s.in_certified, s.total), pct(s.in_certified_converged, s.converged));
   md += fmt::format("- c* proved >= {:.10g} by {} ({} boxes, binding set: {}); attained <= {:.10g} (gap {:.3g}); "
                     "pi^2/8 = {:.6g}, delta^2/(2 k_delta) = {:.6g}, sampled min V_w on f = 0: {:.6g}\n",
