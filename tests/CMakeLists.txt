@@ -68,3 +68,7 @@ add_test(NAME Install.PrefixExampleAndReproduce
                  ${CMAKE_CXX_COMPILER} "${CMAKE_CXX_FLAGS}" "${CMAKE_CXX_COMPILER_LAUNCHER}"
                  "${installed_python_dir}" "${Python3_EXECUTABLE}")
 set_tests_properties(Install.PrefixExampleAndReproduce PROPERTIES TIMEOUT 600 ENVIRONMENT "COMANIP_PRELOAD=${asan_runtime}")
+# The verify tests use the interval type itself (MPFI, a private dependency of the library).
+if(TARGET verify_tests)
+  target_link_libraries(verify_tests PRIVATE comanip_mpfi)
+endif()
