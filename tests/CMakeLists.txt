@@ -25,3 +25,9 @@ foreach(dir model integrate io cli analysis)
     add_dependencies(${dir}_tests comanip_cli)
   endif()
 endforeach()
+
+# The per-ISA lanes share no function with plain x86-64 code (integrate/batch.hpp).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_test(NAME Lanes.IsaObjectsShareNoFunction
+           COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check-lane-symbols.sh "$<TARGET_OBJECTS:comanip>")
+endif()

@@ -38,9 +38,8 @@ struct RoaModel : ReducedModel {
     ReducedModel::events(t, x, base);
     std::copy(base.begin(), base.end(), g.begin());
     if (ideal_sensing) g[3] = 1.0;
-    g[4] = level > 0 && p.adapt.active(t)
-               ? lyapunov(x[eps1], x[eps2], x[delta_hat], 1.0 / p.plant.d, p.adapt.k_delta) - level
-               : 1.0;
+    g[4] = level_event(x[eps1], x[eps2], x[delta_hat], 1.0 / p.plant.d, p.adapt.k_delta, level,
+                       level > 0 && p.adapt.active(t));
   }
   static Status event_status(const std::array<bool, n_events>& fired) {
     if (fired[4]) return Status::target_reached;

@@ -21,13 +21,20 @@
 // The events are RoaModel's (analysis/roa.cpp): cos eps1, cos eps2, delta_hat,
 // f while adapting (1 with ideal sensing), V_w - c* while adapting (1 if c* <= 0).
 //
+// The right-hand side and the events are the model's own templates
+// (model/reduced_terms.hpp, coordination.hpp, lyapunov.hpp) instantiated on
+// the lanes' register type (docs/architecture.md); the event screen's interval
+// bounds are still the kernel's own.
+//
 // The kernel (batch_kernel.hpp, compiled by batch_avx2.cpp with -mavx2 -mfma
 // and by batch_avx512.cpp with AVX-512 too) runs only where the CPU has that
 // instruction set, so nothing it defines may be shared with code compiled for
 // plain x86-64: this header has no inline functions, no templates and only
 // trivial aggregates (value-initialise them with {}), and the kernel includes
-// nothing but it, <immintrin.h>, illinois.hpp (a template each caller
-// instantiates with its own type) and dop853_tableau.hpp (data only).
+// besides it only <immintrin.h>, illinois.hpp (a template each caller
+// instantiates with its own type), dop853_tableau.hpp (data only) and the
+// model's closed forms, which it instantiates on its own register type only
+// (always inline; the test Lanes.IsaObjectsShareNoFunction checks the objects).
 #include <cstdint>
 
 namespace comanip::batch {

@@ -3,10 +3,15 @@
 // batch_avx512.cpp (W = 8), each compiled for its own (src/CMakeLists.txt), with
 //   COMANIP_LANE_WIDTH  W
 //   COMANIP_LANE_NS     the namespace of that TU's integrate() and sincos()
-// Includes nothing that code for plain x86-64 could share (see batch.hpp).
+// Shares no function with code for plain x86-64 (see batch.hpp): the model's
+// closed forms (model/reduced_terms.hpp, model/lyapunov.hpp) are templates
+// instantiated here on this TU's own register type V only, with
+// NumberOps<V> (masks and one reciprocal) specialised below.
 #include "comanip/integrate/batch.hpp"
 #include "comanip/integrate/dop853_tableau.hpp"
 #include "comanip/integrate/illinois.hpp"
+#include "comanip/model/lyapunov.hpp"
+#include "comanip/model/reduced_terms.hpp"
 
 #if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
@@ -123,7 +128,35 @@ bool any(M m) {
     c = sel(big, by4([](__m256d a, __m256d) { return _ZGVdN4v_cos(a); }, x), c);
   }
 }
-// ---- the reduced closed loop on lanes: (17), (33)-(39) and RoaModel's events
+}  // namespace
+}  // namespace comanip::batch::COMANIP_LANE_NS
+
+namespace comanip {
+/// The model's closed forms on lanes: a condition is a lane mask and both
+/// branches are blended; the division by D is one reciprocal per instant.
+template <>
+struct NumberOps<batch::COMANIP_LANE_NS::V> {
+  using V = batch::COMANIP_LANE_NS::V;
+  using M = batch::COMANIP_LANE_NS::M;
+  COMANIP_CLOSED_FORM static V constant(double c) { return batch::COMANIP_LANE_NS::splat(c); }
+  COMANIP_CLOSED_FORM static V lift(V v) { return v; }
+  COMANIP_CLOSED_FORM static V lift(double c) { return constant(c); }
+  template <class A, class B>
+  COMANIP_CLOSED_FORM static V select(M on, A&& a, B&& b) {
+    return batch::COMANIP_LANE_NS::sel(on, lift(a()), lift(b()));
+  }
+  struct Quotient {
+    V inv;
+    COMANIP_CLOSED_FORM V operator()(V x) const { return x * inv; }
+  };
+  COMANIP_CLOSED_FORM static Quotient over(V D) { return {1.0 / D}; }
+};
+}  // namespace comanip
+
+namespace comanip::batch::COMANIP_LANE_NS {
+namespace {
+
+// ---- the reduced closed loop on lanes: the model's (17), (33)-(39) and RoaModel's events
 
 constexpr int N = 4;       ///< state: eps1, eps2, delta_hat, phi_o
 constexpr int NE = 5;      ///< events: cos eps1, cos eps2, delta_hat, f, V_w - c*
@@ -175,12 +208,25 @@ struct Ref {
   }
 }
 
+/// The model's parameters as its closed forms take them, built once per run.
+struct Model {
+  const Problem& p;
+  ForceControl fc;
+  Adaptation adapt;
+  Variants::Psi psi;
+  explicit Model(const Problem& q)
+      : p(q),
+        fc{q.k_p1, q.k_p2, q.f_d},
+        adapt{q.adapt_enabled, q.k_eps1, q.k_eps2, q.k_delta, q.t_on, q.t_off},
+        psi(q.psi_printed ? Variants::Psi::printed : Variants::Psi::derived) {}
+};
+
 /// Right-hand side at (t, x) (t already the left limit at a segment's end) and,
 /// if g is given, the events there: one sin and cos per angle for both, from
 /// those at the step's start if ref is given (near_sincos).
-[[gnu::always_inline]] inline void eval(const Problem& p, V t, const S& x, S& dx, G* g, const Ref* ref = nullptr) {
+[[gnu::always_inline]] inline void eval(const Model& m, V t, const S& x, S& dx, G* g, const Ref* ref = nullptr) {
+  const Problem& p = m.p;
   const V phid = signal(p.phi_dot, t), vo = signal(p.v_o, t);
-  const V vw = 0.5 * phid / x.v[2];  // (17), (32)
   V c1, s1, c2, s2;
   if (ref) {
     near_sincos(x.v[0], ref->e1, ref->s1, ref->c1, s1, c1);
@@ -189,32 +235,28 @@ struct Ref {
     vsincos(x.v[0], s1, c1);
     vsincos(x.v[1], s2, c2);
   }
-  const V D = p.k_p1 * c1 * c1 + p.k_p2 * c2 * c2;
-  const V inv_D = 1.0 / D;
-  const V xi = (p.k_p1 * s1 * c1 + p.k_p2 * s2 * c2) * inv_D;  // (35)
-  const V base = (c2 - c1) * vo + (c2 + c1) * vw;
-  const V psi = p.psi_printed ? base + xi * (s1 - s2) * vo - xi * (s1 + s2) * vw
-                              : base + xi * ((s2 - s1) * vo + (s1 + s2) * vw) +
-                                    p.f_d * p.k_p1 * p.k_p2 * (c2 - c1) * (s1 * c2 - c1 * s2) * inv_D;  // (34)
-  const M on = p.adapt_enabled ? mask(t >= p.t_on) & mask(t < p.t_off) : M{};
-  dx.v[3] = p.delta * psi;  // (33)
-  const V e_hat = x.v[2] - p.delta;
-  const V w_free = phid - p.delta * psi;  // (18)
-  dx.v[0] = sel(on, e_hat * psi - p.k_eps1 * x.v[0], w_free);  // (39)
-  dx.v[1] = sel(on, e_hat * psi - p.k_eps2 * x.v[1], w_free);
-  dx.v[2] = sel(on, -p.k_delta * (x.v[0] + x.v[1]) * psi, V{});
+  const Trig<V> tr{c1, s1, c2, s2};
+  const Errors<V, V> e = reduced_errors(x.v[0], x.v[1], x.v[2], phid, vo);
+  const ForceControl& fc = m.fc;
+  const V D = denominator(tr, fc);
+  const auto over_D = NumberOps<V>::over(D);  // one 1/D for (24), (34) and (35)
+  const V ps = psi(tr, e, fc, m.psi, over_D);
+  const M on = p.adapt_enabled ? mask(t >= p.t_on) & mask(t < p.t_off) : M{};  // Adaptation::active per lane
+  const ReducedRates<V> r = reduced_rates(x.v[0], x.v[1], x.v[2], ps, phid, p.delta, m.adapt, on);
+  dx.v[0] = r.eps1;
+  dx.v[1] = r.eps2;
+  dx.v[2] = r.delta_hat;
+  dx.v[3] = r.phi_o;
   if (!g) return;
   g->s1 = s1;
   g->s2 = s2;
   g->phid = phid;
   g->vo = vo;
-  g->v[0] = c1;
-  g->v[1] = c2;
-  g->v[2] = x.v[2];
-  const V f = ((s2 - s1) * vo + (s1 + s2) * vw - p.f_d * (p.k_p1 * c1 + p.k_p2 * c2)) * inv_D;  // (23)
-  g->v[3] = p.ideal_sensing ? splat(1.0) : sel(on, f, splat(1.0));
-  const V vw_l = 0.5 * (x.v[0] * x.v[0] + x.v[1] * x.v[1] + e_hat * e_hat / p.k_delta);  // V_w
-  g->v[4] = p.level > 0 ? sel(on, vw_l - p.level, splat(1.0)) : splat(1.0);
+  // RoaModel's events (analysis/roa.cpp): ClosedLoopEvents' with f = 1 under ideal sensing, then V_w - c*
+  closed_loop_events(tr, x.v[2], on, [&] { return force_terms(tr, e, fc, Variants::Force::derived, D, over_D).f; },
+                     g->v);
+  if (p.ideal_sensing) g->v[3] = splat(1.0);
+  g->v[4] = level_event(x.v[0], x.v[1], x.v[2], p.delta, p.k_delta, p.level, on);
 }
 
 // ---- Dormand-Prince 5(4): tableau, error weights (b - b*), dense output
@@ -316,7 +358,7 @@ constexpr int NB = 3;  ///< the components the events depend on: eps1, eps2, del
 class Runner {
  public:
   Runner(const Problem& p, void* ctx, Next next, Observe obs, Done done)
-      : p_(p), ctx_(ctx), next_(next), observe_(obs), done_(done) {
+      : p_(p), m_(p), ctx_(ctx), next_(next), observe_(obs), done_(done) {
     n_out_ = static_cast<long>(__builtin_floor(p.horizon / p.dt_out * (1 + 1e-12)));
     final_at_start_ = n_out_ * p.dt_out >= p.horizon * (1 - 1e-12);
   }
@@ -412,7 +454,7 @@ class Runner {
     if (!any(m)) return;
     S dx;
     G g;
-    eval(p_, vmin(L_.t_new, L_.t_left), L_.x, dx, &g);
+    eval(m_, vmin(L_.t_new, L_.t_left), L_.x, dx, &g);
     for (int k = 0; k < N; ++k) {
       L_.dx.v[k] = sel(m, dx.v[k], L_.dx.v[k]);
       L_.dx_old.v[k] = sel(m, dx.v[k], L_.dx_old.v[k]);
@@ -442,7 +484,7 @@ class Runner {
     const V h0 = sel(rest, splat(1e-6), 0.01 * (nx / nf));
     S x1, dx1;
     for (int i = 0; i < N; ++i) x1.v[i] = L_.x.v[i] + h0 * dx.v[i];
-    eval(p_, vmin(L_.t_new + h0, L_.t_left), x1, dx1, nullptr);
+    eval(m_, vmin(L_.t_new + h0, L_.t_left), x1, dx1, nullptr);
     V r{};
     for (int i = 0; i < N; ++i) r = vmax(r, vabs((dx1.v[i] - dx.v[i]) / (p_.atol + p_.rtol * vabs(L_.x.v[i]))));
     r = r / h0;
@@ -486,7 +528,7 @@ class Runner {
       interpolate(tk, x);
       for (int i = 0; i < N; ++i) x.v[i] = sel(mask(tk >= L_.t_new), L_.x.v[i], sel(mask(tk <= L_.t_old), L_.x_old.v[i], x.v[i]));
       G g;
-      eval(p_, tk, x, unused, &g);  // at t itself, as the observer's own model would (a step's value at its time)
+      eval(m_, tk, x, unused, &g);  // at t itself, as the observer's own model would (a step's value at its time)
       for (int l = 0; l < W; ++l) {
         if (!m[l]) continue;
         double xl[N], aux[6];
@@ -514,7 +556,7 @@ class Runner {
     S xs, unused;
     for (int k = 0; k < N; ++k) xs.v[k] = splat(x[k]);
     G g;
-    eval(p_, splat(t), xs, unused, &g);
+    eval(m_, splat(t), xs, unused, &g);
     double aux[6];
     fill_aux(g, 0, aux);
     observe_(ctx_, i, t, x, aux);
@@ -585,7 +627,7 @@ class Runner {
       for (int j = 1; j < n; ++j) acc += a[j] * k[j]->v[i];
       xs.v[i] = x0.v[i] + h * acc;
     }
-    eval(p_, vmin(t, L_.t_left), xs, out, g, ref);
+    eval(m_, vmin(t, L_.t_left), xs, out, g, ref);
   }
 
   /// The trigonometric reference of the lanes' current points (their events hold the cosines).
@@ -708,7 +750,7 @@ class Runner {
     const M act = L_.active;
     const M pass = fin & mask(en <= 1.0);  // the trials whose end point is evaluated
     G g12;
-    eval(p_, vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
+    eval(m_, vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
     M kfin = ~M{};
     for (int i = 0; i < N; ++i) kfin &= is_finite(k[n_step_stages].v[i]);
     const M acc = pass & kfin & act;
@@ -785,7 +827,7 @@ class Runner {
     if constexpr (s0 < E) {
       S xs;
       combine<s0>(x0, h, k, xs);
-      eval(p_, vmin(t + dop853::c[s0] * h, L_.t_left), xs, k[s0], nullptr, &ref);
+      eval(m_, vmin(t + dop853::c[s0] * h, L_.t_left), xs, k[s0], nullptr, &ref);
       stages<s0 + 1, E>(t, h, x0, k, ref);
     }
   }
@@ -893,7 +935,7 @@ class Runner {
         const V tb = L_.t_old + span * static_cast<double>(k) / static_cast<double>(n_scan + 1);
         S xb, unused;
         interpolate(tb, xb);
-        eval(p_, vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
+        eval(m_, vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
       }
       crossed = M{};
       for (int i = 0; i < NE; ++i) {
@@ -1053,7 +1095,7 @@ class Runner {
     for (int i = 0; i < N; ++i) xs.v[i] = splat(x[i]);
     G gv;
     const double tc = L_.t_left[l] < t ? L_.t_left[l] : t;
-    eval(p_, splat(tc), xs, unused, &gv);
+    eval(m_, splat(tc), xs, unused, &gv);
     for (int i = 0; i < NE; ++i) g[i] = gv.v[i][0];
   }
 
@@ -1114,6 +1156,7 @@ class Runner {
 
   static constexpr int n_scan = 3;
   const Problem& p_;
+  const Model m_;
   void* ctx_;
   Next next_;
   Observe observe_;
@@ -1167,7 +1210,7 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n)
       for (int k = 0; k < N; ++k) xv.v[k][l] = x[4 * (i + l) + k];
     }
     for (int l = m; l < W; ++l) xv.v[2][l] = 1;  // a harmless point in unused lanes
-    eval(p, tv, xv, dv, nullptr);
+    eval(Model(p), tv, xv, dv, nullptr);
     for (int l = 0; l < m; ++l)
       for (int k = 0; k < N; ++k) dx[4 * (i + l) + k] = dv.v[k][l];
   }

@@ -23,18 +23,25 @@
 // Variants::Psi::printed is (34) as printed: the xi-terms carry the opposite
 // sign and there is no f^d term. Variants::Force::printed is (24) as printed
 // (valid for f^d = 0 only).
+//
+// Each closed form is written once, over a number type T (double for the
+// scalar backends, the SIMD lanes' register type, an interval type), with the
+// division by D through NumberOps<T>::over (number.hpp): the overloads that
+// take a Quotient let one instant share one D between (24), (34) and (35).
 #include <cmath>
 
+#include "comanip/model/number.hpp"
 #include "comanip/model/parameters.hpp"
 
 namespace comanip {
 
-/// Inputs of the closed forms at one instant.
-template <class T>
+/// Inputs of the closed forms at one instant (S: the type of v_o^d, a double
+/// at one time, or T where each lane of T has its own time).
+template <class T, class S = double>
 struct Errors {
   T eps1, eps2;     ///< angular errors [rad]
   T v_omega_hat;    ///< (17) [m/s]
-  double v_o;       ///< v_o^d [m/s]
+  S v_o;            ///< v_o^d [m/s]
 };
 
 /// cos and sin of both errors, computed once per instant and shared by the
@@ -45,8 +52,8 @@ struct Trig {
   T c1, s1, c2, s2;
 };
 
-template <class T>
-Trig<T> trig(const Errors<T>& e) {
+template <class T, class S>
+COMANIP_CLOSED_FORM Trig<T> trig(const Errors<T, S>& e) {
   using std::cos, std::sin;
   return {cos(e.eps1), sin(e.eps1), cos(e.eps2), sin(e.eps2)};
 }
@@ -60,60 +67,91 @@ struct ForceTerms {
 };
 
 template <class T>
-T v_omega_hat(const T& d_hat, double phi_dot_d) {  // (17)
+COMANIP_CLOSED_FORM T v_omega_hat(const T& d_hat, double phi_dot_d) {  // (17)
   return 0.5 * d_hat * phi_dot_d;
 }
 
-/// Interaction force from the constraint (23), solved for any f^d.
+/// D = k_p1 cos^2 eps1 + k_p2 cos^2 eps2, the denominator of (24) and (35).
 template <class T>
-ForceTerms<T> force_terms(const Trig<T>& tr, const Errors<T>& e, const ForceControl& fc,
-                          Variants::Force variant = Variants::Force::derived) {
+COMANIP_CLOSED_FORM T denominator(const Trig<T>& tr, const ForceControl& fc) {
+  return fc.k_p1 * tr.c1 * tr.c1 + fc.k_p2 * tr.c2 * tr.c2;
+}
+
+/// Interaction force from the constraint (23), solved for any f^d (24), given
+/// D and the division by it (over_D = NumberOps<T>::over(D)).
+template <class T, class S, class Q>
+COMANIP_CLOSED_FORM
+ForceTerms<T> force_terms(const Trig<T>& tr, const Errors<T, S>& e, const ForceControl& fc, Variants::Force variant,
+                          const T& D, const Q& over_D) {
   const auto& [c1, s1, c2, s2] = tr;
   ForceTerms<T> r;
-  r.D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
+  r.D = D;
   T num = (s2 - s1) * e.v_o + (s1 + s2) * e.v_omega_hat;
   if (variant == Variants::Force::derived) num -= fc.f_d * (fc.k_p1 * c1 + fc.k_p2 * c2);
-  r.f = num / r.D;
+  r.f = over_D(num);
   r.df1 = -r.f * c1 - fc.f_d;  // (20) with f_1 = -f c_o
   r.df2 = r.f * c2 + fc.f_d;   // (21) with f_2 = +f c_o
   return r;
 }
 
-template <class T>
-ForceTerms<T> force_terms(const Errors<T>& e, const ForceControl& fc,
+template <class T, class S>
+COMANIP_CLOSED_FORM
+ForceTerms<T> force_terms(const Trig<T>& tr, const Errors<T, S>& e, const ForceControl& fc,
+                          Variants::Force variant = Variants::Force::derived) {
+  const T D = denominator(tr, fc);
+  return force_terms(tr, e, fc, variant, D, NumberOps<T>::over(D));
+}
+
+template <class T, class S>
+COMANIP_CLOSED_FORM
+ForceTerms<T> force_terms(const Errors<T, S>& e, const ForceControl& fc,
                           Variants::Force variant = Variants::Force::derived) {
   return force_terms(trig(e), e, fc, variant);
 }
 
+/// xi (35) from one sin/cos per angle and the division by D.
+template <class T, class Q>
+COMANIP_CLOSED_FORM T xi(const Trig<T>& tr, const ForceControl& fc, const Q& over_D) {
+  return over_D(fc.k_p1 * tr.s1 * tr.c1 + fc.k_p2 * tr.s2 * tr.c2);
+}
+
 template <class T>
-T xi(const T& eps1, const T& eps2, const ForceControl& fc) {  // (35)
+COMANIP_CLOSED_FORM T xi(const T& eps1, const T& eps2, const ForceControl& fc) {  // (35)
   using std::cos, std::sin;
-  const T c1 = cos(eps1), c2 = cos(eps2);
-  return (fc.k_p1 * sin(eps1) * c1 + fc.k_p2 * sin(eps2) * c2) / (fc.k_p2 * c2 * c2 + fc.k_p1 * c1 * c1);
+  const Trig<T> tr{cos(eps1), sin(eps1), cos(eps2), sin(eps2)};
+  return xi(tr, fc, NumberOps<T>::over(denominator(tr, fc)));
 }
 
 /// psi = d * phi_dot_o (33)-(34), with xi (35) and sin(eps1 - eps2) = s1 c2 - c1 s2
-/// formed from one sin/cos per angle.
-template <class T>
-T psi(const Trig<T>& tr, const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
+/// formed from one sin/cos per angle, given the division by D.
+template <class T, class S, class Q>
+COMANIP_CLOSED_FORM
+T psi(const Trig<T>& tr, const Errors<T, S>& e, const ForceControl& fc, Variants::Psi variant, const Q& over_D) {
   const auto& [c1, s1, c2, s2] = tr;
-  const T D = fc.k_p1 * c1 * c1 + fc.k_p2 * c2 * c2;
-  const T x = (fc.k_p1 * s1 * c1 + fc.k_p2 * s2 * c2) / D;  // (35)
+  const T x = xi(tr, fc, over_D);
   const T base = (c2 - c1) * e.v_o + (c2 + c1) * e.v_omega_hat;
   if (variant == Variants::Psi::printed)
     return base + x * (s1 - s2) * e.v_o - x * (s1 + s2) * e.v_omega_hat;
   return base + x * ((s2 - s1) * e.v_o + (s1 + s2) * e.v_omega_hat) +
-         fc.f_d * fc.k_p1 * fc.k_p2 * (c2 - c1) * (s1 * c2 - c1 * s2) / D;
+         over_D(fc.f_d * fc.k_p1 * fc.k_p2 * (c2 - c1) * (s1 * c2 - c1 * s2));
 }
 
-template <class T>
-T psi(const Errors<T>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
+template <class T, class S>
+COMANIP_CLOSED_FORM
+T psi(const Trig<T>& tr, const Errors<T, S>& e, const ForceControl& fc,
+      Variants::Psi variant = Variants::Psi::derived) {
+  return psi(tr, e, fc, variant, NumberOps<T>::over(denominator(tr, fc)));
+}
+
+template <class T, class S>
+COMANIP_CLOSED_FORM
+T psi(const Errors<T, S>& e, const ForceControl& fc, Variants::Psi variant = Variants::Psi::derived) {
   return psi(trig(e), e, fc, variant);
 }
 
 /// Object translational velocity along n(c_o) (29).
-template <class T>
-T object_velocity(const Errors<T>& e, const ForceControl& fc) {
+template <class T, class S>
+COMANIP_CLOSED_FORM T object_velocity(const Errors<T, S>& e, const ForceControl& fc) {
   using std::cos, std::sin;
   const auto ft = force_terms(e, fc);
   const T c1 = cos(e.eps1), c2 = cos(e.eps2);

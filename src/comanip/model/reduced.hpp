@@ -11,6 +11,7 @@
 //
 // psi uses v_omega_hat = phi_dot^d / (2 delta_hat) (17), (32).
 // Events: ClosedLoopEvents (events.hpp), with the geometric eps_i.
+// The equations themselves are reduced_terms.hpp's, over any number type.
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
@@ -18,6 +19,7 @@
 #include "comanip/model/coordination.hpp"
 #include "comanip/model/events.hpp"
 #include "comanip/model/parameters.hpp"
+#include "comanip/model/reduced_terms.hpp"
 
 namespace comanip {
 
@@ -36,33 +38,26 @@ struct ReducedModel : ClosedLoopEvents {
 
   template <class T>
   Errors<T> errors(double t, const Eigen::Matrix<T, dim, 1>& x) const {
-    return {x[eps1], x[eps2], 0.5 * p.motion.phi_dot(t) / x[delta_hat], p.motion.v_o(t)};
+    return reduced_errors(x[eps1], x[eps2], x[delta_hat], p.motion.phi_dot(t), p.motion.v_o(t));
   }
 
   template <class T>
   void rhs(double t, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
-    const double delta = 1.0 / p.plant.d;
-    const T ps = psi(errors(t, x), p.force, p.variants.psi);
-    dx[phi_o] = delta * ps;  // (33)
-    if (p.adapt.active(t)) {  // (39)
-      dx[eps1] = (x[delta_hat] - delta) * ps - p.adapt.k_eps1 * x[eps1];
-      dx[eps2] = (x[delta_hat] - delta) * ps - p.adapt.k_eps2 * x[eps2];
-      dx[delta_hat] = -p.adapt.k_delta * (x[eps1] + x[eps2]) * ps;
-    } else {  // (18)
-      const double w = p.motion.phi_dot(t);
-      dx[eps1] = w - delta * ps;
-      dx[eps2] = w - delta * ps;
-      dx[delta_hat] = T(0);
-    }
+    const double w = p.motion.phi_dot(t);
+    const T ps = psi(reduced_errors(x[eps1], x[eps2], x[delta_hat], w, p.motion.v_o(t)), p.force, p.variants.psi);
+    const ReducedRates<T> r =
+        reduced_rates(x[eps1], x[eps2], x[delta_hat], ps, w, 1.0 / p.plant.d, p.adapt, p.adapt.active(t));
+    dx[eps1] = r.eps1;
+    dx[eps2] = r.eps2;
+    dx[delta_hat] = r.delta_hat;
+    dx[phi_o] = r.phi_o;
   }
 
   void events(double t, const State& x, std::array<double, n_events>& g) const {
     const Errors<double> e = errors(t, x);
     const Trig<double> tr = trig(e);
-    g[0] = tr.c1;
-    g[1] = tr.c2;
-    g[2] = x[delta_hat];
-    g[3] = p.adapt.active(t) ? force_terms(tr, e, p.force).f : 1.0;  // the physical force, whatever is reported
+    // the physical force, whatever is reported
+    closed_loop_events(tr, x[delta_hat], p.adapt.active(t), [&] { return force_terms(tr, e, p.force).f; }, g.data());
   }
 
   std::array<double, 4> breakpoints() const { return comanip::breakpoints(p); }

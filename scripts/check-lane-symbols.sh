@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The per-ISA lanes (src/comanip/integrate/batch_avx2.cpp, batch_avx512.cpp)
+# must share no function with code compiled for plain x86-64 (batch.hpp): their
+# objects may define only their own namespace's strong functions, no weak
+# (inline or template) function the linker could pick for everyone.
+#   check-lane-symbols.sh OBJECT...   (a ;-separated list is split; objects other than the lanes' are skipped)
+set -euo pipefail
+status=0
+found=0
+for arg in "$@"; do
+  IFS=';' read -ra objs <<<"$arg"
+  for o in "${objs[@]}"; do
+    case "$o" in
+      *batch_avx2.cpp.o | *batch_avx512.cpp.o) ;;
+      *) continue ;;
+    esac
+    found=$((found + 1))
+    isa=$(basename "$o" .cpp.o)
+    isa=${isa#batch_}
+    # defined, non-local functions: T (strong), W (weak), i (indirect); data (D, B, R, V, u) is ISA-independent
+    bad=$(nm -C --defined-only "$o" | awk -v ns="comanip::batch::$isa::" '
+      $2 == "W" || $2 == "i" { print; next }
+      $2 == "T" { name = $0; sub(/^[0-9a-f]+ T /, "", name); if (index(name, ns) != 1) print }')
+    if [[ -n "$bad" ]]; then
+      echo "$o: symbols other code could share:" >&2
+      echo "$bad" >&2
+      status=1
+    fi
+  done
+done
+if [[ $found -eq 0 ]]; then
+  echo "check-lane-symbols: no lane objects among the arguments" >&2
+  exit 1
+fi
+exit $status
