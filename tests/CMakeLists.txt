@@ -72,3 +72,8 @@ set_tests_properties(Install.PrefixExampleAndReproduce PROPERTIES TIMEOUT 600 EN
 if(TARGET verify_tests)
   target_link_libraries(verify_tests PRIVATE comanip_mpfi)
 endif()
+# The per-ISA lanes share no function with plain x86-64 code (integrate/batch.hpp).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_test(NAME Lanes.IsaObjectsShareNoFunction
+           COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check-lane-symbols.sh "$<TARGET_OBJECTS:comanip>")
+endif()

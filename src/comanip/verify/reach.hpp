@@ -33,7 +33,7 @@
 namespace comanip::verify {
 
 /// The reduced closed loop (39) on Taylor series: state (eps1, eps2, delta_hat), the
-/// model's psi() (coordination.hpp) and adaptive_law() (reduced.hpp) instantiated as written.
+/// model's psi() (coordination.hpp) and adaptive_law() (reduced_terms.hpp) instantiated as written.
 struct ReducedSeriesProblem {
   static constexpr int dim = 3;
   ModelParams p;
