@@ -48,7 +48,7 @@ def test_rows_equal_the_cli_sweep(workdir, integrator, samples):
     assert s["by_fate"]["converged"] == int(np.sum(out["rows"]["fate"] == "converged"))
     # The summary file's count of samples inside the certified set.
     md = (workdir / "R.csv.summary.md").read_text()
-    assert f"- inside the certified set V_w < c* = {out['certified_level']:.6g}: {s['in_certified']} (" in md
+    assert f"- inside the certified set V_w < c_lo = {out['certified_level']:.10g} (proved): {s['in_certified']} (" in md
 
 
 def test_gil_released_two_threads(capsys):

@@ -234,12 +234,15 @@ struct TuneEvaluator::Impl {
     return spec.certified && p.adapt.active(0.0) && !std::isfinite(p.adapt.t_off);
   }
   /// c* for gains g at distance d (0 when none is known or the gains are invalid).
+  /// The prover runs for every new k_delta, so it stops at a 1e-3 relative gap:
+  /// still a proven lower bound (about 1100 boxes instead of 2900 at 1e-6).
+  static constexpr double certified_rel_gap = 1e-3;
   double certified_level(const GainValues& g, double d) const {
     try {
       ModelParams p = with_gains(base, g);
       p.plant.d = d;
       p.validate();
-      return needs_certified(p) ? certified_set(p, opt.horizon).level : 0.0;
+      return needs_certified(p) ? certified_set(p, opt.horizon, false, certified_rel_gap).level : 0.0;
     } catch (const std::exception&) {
       return 0.0;  // the scenario run reports the invalid gains
     }
