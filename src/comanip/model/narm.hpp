@@ -1,0 +1,325 @@
+#pragma once
+// N-arm planar model (docs/narm.md): a rigid object held by N >= 2 revolute
+// grasps, each arm velocity-controlled (1)-(2) with force feedback (19)-(21)
+// through its own estimates, and an external wrench.
+// State x = [p_ox, p_oy, phi_o, phi_hat_1..N, delta_hat_1..N]: object origin in {R} [m],
+// object angle [rad], arm i's estimate of the object angle in its base frame {i} [rad],
+// arm i's reciprocal scale estimate [1/m].
+//
+//   a_i = R(phi_o) r_i,  R_i = R(phi_hat_i + theta_i),  r_hat_i = r_i / (delta_hat_i d)
+//   v_i^d = R_i (u^d + phi_dot^d J r_hat_i),  u^d = (0, v_o^d)         (15)-(17) generalised
+//   v_i^r = v_i^d + R_i K_i (R_i^T f_i - h_i),  K_i = k_p a a^T + k_t n(a) n(a)^T   (19)-(21)
+//   rigid object:  v^r = G^T xi,  G f = w_ext   (G 3 x 2N grasp matrix, xi = (V, omega))
+//   f = f_p + Z lambda,  (Z^T B Z) lambda = -Z^T (a^0 + B f_p)          solved by unpivoted LDL^T
+//   psi = omega d  (33);  eps_i exact or from the force line (44)
+//   adaptive law on:  phi_hat_dot_i = delta_hat_i psi - k_eps_i eps_i          (37)
+//                     delta_hat_dot_i = -k_delta (sum_j eps_j) psi  (shared)  or  -k_delta eps_i psi
+//   law off: phi_hat_dot_i = phi_dot^d (18), delta_hat_dot_i = 0
+// Conventions (docs/paper-notes.md): f_i is the force the object exerts on sensor i;
+// a squeeze is f_i pointing out of the object; the object's balance is G f = w_ext
+// (the grasp forces g_i = -f_i on the object satisfy G g = -w_ext).
+// The right-hand side is a template over the number type T with no branch on the state.
+#include <Eigen/Core>
+#include <Eigen/SVD>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+#include "comanip/model/events.hpp"
+#include "comanip/model/geometry.hpp"
+#include "comanip/model/narm_params.hpp"
+
+namespace comanip {
+
+/// Solves A x = b for symmetric A by LDL^T without pivoting (the same operations for
+/// every number type). min_pivot receives the smallest D_jj: A is positive definite
+/// iff all D_jj > 0; their product is det A.
+template <class T, int M>
+Eigen::Matrix<T, M, 1> ldlt_solve(const Eigen::Matrix<T, M, M>& A, Eigen::Matrix<T, M, 1> b, T& min_pivot,
+                                  T& det) {
+  using std::min;
+  Eigen::Matrix<T, M, M> L = Eigen::Matrix<T, M, M>::Zero();
+  Eigen::Matrix<T, M, 1> D;
+  for (int j = 0; j < M; ++j) {
+    T dj = A(j, j);
+    for (int k = 0; k < j; ++k) dj -= L(j, k) * L(j, k) * D[k];
+    D[j] = dj;
+    for (int i = j + 1; i < M; ++i) {
+      T s = A(i, j);
+      for (int k = 0; k < j; ++k) s -= L(i, k) * L(j, k) * D[k];
+      L(i, j) = s / dj;
+    }
+  }
+  min_pivot = D[0];
+  det = D[0];
+  for (int j = 1; j < M; ++j) {
+    min_pivot = min(min_pivot, D[j]);
+    det *= D[j];
+  }
+  for (int i = 0; i < M; ++i)  // L y = b
+    for (int k = 0; k < i; ++k) b[i] -= L(i, k) * b[k];
+  for (int i = 0; i < M; ++i) b[i] /= D[i];
+  for (int i = M - 1; i >= 0; --i)  // L^T x = y / D
+    for (int k = i + 1; k < M; ++k) b[i] -= L(k, i) * b[k];
+  return b;
+}
+
+/// Everything the N-arm model knows at one instant (vectors in {R}).
+template <class T, int N>
+struct NArmSnapshot {
+  static constexpr int M = 2 * N - 3;
+  std::array<Vec2<T>, N> a;        ///< grasp i relative to the object origin, R(phi_o) r_i [m]
+  std::array<Vec2<T>, N> f;        ///< sensor forces [N]
+  std::array<Vec2<T>, N> f_load;   ///< the load's part G^+ w_ext of f [N]
+  std::array<Vec2<T>, N> v_d;      ///< coordination velocities (15)-(16) generalised [m/s]
+  std::array<Vec2<T>, N> v_r;      ///< realised velocities (2) [m/s]
+  std::array<Vec2<T>, N> a0;       ///< v_r at f = 0 [m/s]
+  std::array<Eigen::Matrix<T, 2, 2>, N> B;  ///< v_r = a0 + B f [m/(N s)]
+  std::array<Vec2<T>, N> axis_hat; ///< arm i's estimate of its axis a_i in {R}
+  std::array<Vec2<T>, N> h_hat;    ///< the force arm i wants to read, in its estimated {o} [N]
+  std::array<T, N> eps;            ///< orientation errors as arm i uses them [rad]
+  std::array<T, N> eps_geometric;  ///< phi_hat_i + theta_i - phi_o [rad]
+  std::array<T, N> df_axial;       ///< force error along a_i (arm i's frame) [N]
+  std::array<T, N> df_trans;       ///< force error across a_i [N]
+  Vec2<T> V;                       ///< object origin velocity [m/s]
+  T omega;                         ///< object angular velocity [rad/s]
+  T psi;                           ///< omega d (33) [m/s]
+  T internal_norm;                 ///< |Z^T f|, the internal force's norm [N]
+  T min_pivot, det;                ///< of Z^T B Z [m/(N s)], [(m/(N s))^M]
+  Eigen::Matrix<T, M, 1> lambda;   ///< internal-force coordinates [N]
+  bool adapting;
+};
+
+namespace detail {
+template <int N>
+constexpr std::array<const char*, 3 * N> narm_event_names() {
+  constexpr const char* cos_names[] = {"cos_eps1_zero", "cos_eps2_zero", "cos_eps3_zero", "cos_eps4_zero",
+                                       "cos_eps5_zero", "cos_eps6_zero", "cos_eps7_zero", "cos_eps8_zero"};
+  constexpr const char* delta_names[] = {"delta_hat1_zero", "delta_hat2_zero", "delta_hat3_zero",
+                                         "delta_hat4_zero", "delta_hat5_zero", "delta_hat6_zero",
+                                         "delta_hat7_zero", "delta_hat8_zero"};
+  constexpr const char* force_names[] = {"axial_force1_zero", "axial_force2_zero", "axial_force3_zero",
+                                         "axial_force4_zero", "axial_force5_zero", "axial_force6_zero",
+                                         "axial_force7_zero", "axial_force8_zero"};
+  std::array<const char*, 3 * N> out{};
+  for (int i = 0; i < N; ++i) {
+    out[i] = cos_names[i];
+    out[N + i] = delta_names[i];
+    out[2 * N + i] = force_names[i];
+  }
+  return out;
+}
+}  // namespace detail
+
+template <int N>
+struct NArmModel {
+  static_assert(N >= 2 && N <= max_arms);
+  static constexpr int M = 2 * N - 3;  ///< internal-force dimension
+  static constexpr int dim = 3 + 2 * N;
+  /// Events: cos eps_i = 0 (domain of (44)), delta_hat_i = 0 (r_hat unbounded),
+  /// the axial force of arm i = 0 while adapting with force sensing ((44) undefined).
+  static constexpr int n_events = 3 * N;
+  static constexpr std::array<const char*, n_events> event_names = detail::narm_event_names<N>();
+  using State = Eigen::Matrix<double, dim, 1>;
+  static constexpr int pox = 0, poy = 1, phi_o = 2;
+  static constexpr int phi_hat(int i) { return 3 + i; }
+  static constexpr int delta_hat(int i) { return 3 + N + i; }
+
+  NArmParams p;
+  double d;                                    ///< scale |r_2 - r_1| [m]
+  std::array<Vec2<double>, N> r, axis, h;      ///< true grasp, axis a_i, desired sensor force -f_d a_i, in {o}
+  std::array<Eigen::Matrix2d, N> K;            ///< force gain in {o} [m/(N s)]
+  std::array<bool, N> wants_force;             ///< f_d,i != 0 or a compensated load: (44) uses that force's line
+  Eigen::Matrix<double, 2 * N, M> Z_obj;       ///< orthonormal basis of null(G) in {o}
+  Eigen::Matrix<double, 2 * N, 3> G_pinv_obj;  ///< G^T (G G^T)^-1 in {o}
+  Eigen::Matrix<double, 3, 2 * N> G_obj;
+
+  /// @throws std::invalid_argument if params do not validate or hold other than N arms.
+  explicit NArmModel(NArmParams params) : p(std::move(params)) {
+    p.validate();
+    if (p.arms.size() != static_cast<std::size_t>(N))
+      throw std::invalid_argument("arm: NArmModel<" + std::to_string(N) + "> given " +
+                                  std::to_string(p.arms.size()) + " arms");
+    d = p.d();
+    for (int i = 0; i < N; ++i) {
+      const NArm& a = p.arms[i];
+      r[i] = Vec2<double>(a.r[0], a.r[1]);
+      axis[i] = unit(p.axis(i));
+      h[i] = -a.f_d * axis[i];
+      const Vec2<double> n = normal(axis[i]);
+      K[i] = a.k_p * axis[i] * axis[i].transpose() + a.k_t * n * n.transpose();
+      wants_force[i] = a.f_d != 0 || (p.load.compensate && (p.load.force != std::array<double, 2>{0.0, 0.0} ||
+                                                             p.load.torque != 0));
+      G_obj.template block<2, 2>(0, 2 * i).setIdentity();
+      G_obj.template block<1, 2>(2, 2 * i) = normal(r[i]).transpose();  // (J r_i)^T f_i = r_i x f_i
+    }
+    const Eigen::Matrix3d GGt = G_obj * G_obj.transpose();
+    G_pinv_obj = G_obj.transpose() * GGt.inverse();
+    Eigen::JacobiSVD<Eigen::Matrix<double, 3, 2 * N>> svd(G_obj, Eigen::ComputeFullV);
+    Z_obj = svd.matrixV().template rightCols<M>();
+  }
+
+  /// Object at the origin at angle phi_o0; arm i's estimate at phi_o0 + eps_i(0).
+  State initial_state() const {
+    State x = State::Zero();
+    x[phi_o] = p.phi_o0;
+    for (int i = 0; i < N; ++i) {
+      x[phi_hat(i)] = p.phi_o0 + p.arms[i].eps0 - p.arms[i].theta;
+      x[delta_hat(i)] = 1.0 / p.arms[i].d_hat0;
+    }
+    return x;
+  }
+
+  template <class T>
+  NArmSnapshot<T, N> snapshot(double t, const Eigen::Matrix<T, dim, 1>& x) const {
+    using std::atan2;
+    using Mat2 = Eigen::Matrix<T, 2, 2>;
+    NArmSnapshot<T, N> s;
+    const Mat2 R = rotation(x[phi_o]);
+    const double u = p.motion.v_o(t), w = p.motion.phi_dot(t);
+    const Vec2<T> F_ext = Vec2<double>(p.load.force[0], p.load.force[1]).template cast<T>();
+    const Vec2<double> r_load(p.load.point[0], p.load.point[1]);
+    std::array<Mat2, N> Rh;
+    for (int i = 0; i < N; ++i) {
+      Rh[i] = rotation(T(x[phi_hat(i)] + p.arms[i].theta));
+      s.a[i] = R * r[i].template cast<T>();
+      const T scale = T(1.0) / (x[delta_hat(i)] * d);            // d_hat_i / d
+      const Vec2<T> r_hat = r[i].template cast<T>() * scale;      // r_hat_i
+      const Vec2<T> u_o(-w * r_hat.y(), u + w * r_hat.x());       // u^d + phi_dot^d J r_hat_i
+      s.v_d[i] = Rh[i] * u_o;
+      const Mat2 RK = Rh[i] * K[i].template cast<T>();
+      s.B[i] = RK * Rh[i].transpose();
+      Vec2<T> hi = h[i].template cast<T>();
+      if (p.load.compensate) {  // arm i's share of the load as its estimate sees it
+        const Vec2<T> F_o = Rh[i].transpose() * F_ext;
+        Eigen::Matrix<T, 3, 1> w_o;
+        w_o << F_o, T(p.load.torque) + r_load.x() * F_o.y() - r_load.y() * F_o.x();
+        hi += G_pinv_obj.template block<2, 3>(2 * i, 0).template cast<T>() * w_o;
+      }
+      s.a0[i] = s.v_d[i] - RK * hi;
+      s.h_hat[i] = hi;
+      s.axis_hat[i] = Rh[i] * axis[i].template cast<T>();
+      s.eps_geometric[i] = x[phi_hat(i)] + p.arms[i].theta - x[phi_o];
+    }
+    // The load's part: f_p = G^+ w_ext, rotated from {o} (G_R = diag(R, 1) G_o blkdiag(R)^T).
+    const Vec2<T> F_o = R.transpose() * F_ext;
+    Eigen::Matrix<T, 3, 1> w_o;
+    w_o << F_o, T(p.load.torque) + r_load.x() * F_o.y() - r_load.y() * F_o.x();
+    const Eigen::Matrix<T, 2 * N, 1> fp_o = G_pinv_obj.template cast<T>() * w_o;
+    std::array<Eigen::Matrix<T, 2, M>, N> Z;
+    Eigen::Matrix<T, M, M> A = Eigen::Matrix<T, M, M>::Zero();
+    Eigen::Matrix<T, M, 1> b = Eigen::Matrix<T, M, 1>::Zero();
+    for (int i = 0; i < N; ++i) {
+      s.f_load[i] = R * fp_o.template segment<2>(2 * i);
+      Z[i] = R * Z_obj.template block<2, M>(2 * i, 0).template cast<T>();
+      const Eigen::Matrix<T, 2, M> BZ = s.B[i] * Z[i];
+      A.noalias() += Z[i].transpose() * BZ;
+      b.noalias() -= Z[i].transpose() * (s.a0[i] + s.B[i] * s.f_load[i]);
+    }
+    s.lambda = ldlt_solve<T, M>(A, b, s.min_pivot, s.det);
+    s.internal_norm = s.lambda.norm();
+    Eigen::Matrix<T, 2 * N, 1> vr_o;
+    for (int i = 0; i < N; ++i) {
+      s.f[i] = s.f_load[i] + Z[i] * s.lambda;
+      s.v_r[i] = s.a0[i] + s.B[i] * s.f[i];
+      vr_o.template segment<2>(2 * i) = R.transpose() * s.v_r[i];
+      const Vec2<T> e = Rh[i].transpose() * s.f[i] - s.h_hat[i];
+      s.df_axial[i] = axis[i].template cast<T>().dot(e);
+      s.df_trans[i] = normal(axis[i]).template cast<T>().dot(e);
+      // (44) generalised: the angle from the force's line to the line of the force the arm
+      // wants (its axis if it wants none), atan(c / d) written as atan2(c d, d^2) (no
+      // branch on the sign of d).
+      const Vec2<T> ref = wants_force[i] ? Vec2<T>(Rh[i] * s.h_hat[i]) : s.axis_hat[i];
+      const T c = s.f[i].x() * ref.y() - s.f[i].y() * ref.x();
+      const T dd = s.f[i].dot(ref);
+      const T sensed = atan2(c * dd, dd * dd);
+      s.eps[i] = p.sensing == NArmSensing::exact ? s.eps_geometric[i] : sensed;
+    }
+    // Twist from the realised velocities: xi = (G G^T)^-1 G v_r (exact when v_r is rigid).
+    const Eigen::Matrix<T, 3, 1> xi_o = G_pinv_obj.transpose().template cast<T>() * vr_o;
+    s.V = R * xi_o.template head<2>();
+    s.omega = xi_o[2];
+    s.psi = s.omega * d;  // (33): psi = d phi_dot_o
+    s.adapting = p.adapt.active(t);
+    return s;
+  }
+
+  template <class T>
+  void rhs(double t, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
+    const auto s = snapshot(t, x);
+    dx[pox] = s.V.x();
+    dx[poy] = s.V.y();
+    dx[phi_o] = s.omega;
+    if (s.adapting) {  // (37) generalised
+      T sum_eps = s.eps[0];
+      for (int i = 1; i < N; ++i) sum_eps += s.eps[i];
+      for (int i = 0; i < N; ++i) {
+        dx[phi_hat(i)] = x[delta_hat(i)] * s.psi - p.arms[i].k_eps * s.eps[i];
+        const T drive = p.adapt.law == NArmAdaptation::Law::shared ? sum_eps : s.eps[i];
+        dx[delta_hat(i)] = -p.adapt.k_delta * drive * s.psi;
+      }
+    } else {  // (18)
+      const double w = p.motion.phi_dot(t);
+      for (int i = 0; i < N; ++i) {
+        dx[phi_hat(i)] = T(w);
+        dx[delta_hat(i)] = T(0);
+      }
+    }
+  }
+
+  /// Weighted Lyapunov function (40) generalised, V_w = (sum eps_i^2 + E)/2 with
+  /// E = (delta_hat - delta)^2 / k_delta (shared law: one copy) or its sum over the arms (per arm).
+  double lyapunov(const State& x) const {
+    const double delta = 1.0 / d;
+    double v = 0;
+    for (int i = 0; i < N; ++i) {
+      const double e = x[phi_hat(i)] + p.arms[i].theta - x[phi_o];
+      v += e * e;
+    }
+    const int copies = p.adapt.law == NArmAdaptation::Law::shared ? 1 : N;
+    for (int i = 0; i < copies; ++i) {
+      const double e = x[delta_hat(i)] - delta;
+      v += e * e / p.adapt.k_delta;
+    }
+    return 0.5 * v;
+  }
+
+  /// dV_w/dt from a state derivative (the chain rule applied to lyapunov()).
+  double lyapunov_rate(const State& x, const State& dx) const {
+    const double delta = 1.0 / d;
+    double v = 0;
+    for (int i = 0; i < N; ++i)
+      v += (x[phi_hat(i)] + p.arms[i].theta - x[phi_o]) * (dx[phi_hat(i)] - dx[phi_o]);
+    const int copies = p.adapt.law == NArmAdaptation::Law::shared ? 1 : N;
+    for (int i = 0; i < copies; ++i) v += (x[delta_hat(i)] - delta) * dx[delta_hat(i)] / p.adapt.k_delta;
+    return v;
+  }
+
+  void events(double t, const State& x, std::array<double, n_events>& g) const {
+    const auto s = snapshot(t, x);
+    const bool sensing = s.adapting && p.sensing == NArmSensing::force;
+    for (int i = 0; i < N; ++i) {
+      g[i] = std::cos(s.eps_geometric[i]);
+      g[N + i] = x[delta_hat(i)];
+      g[2 * N + i] = sensing ? s.f[i].dot(wants_force[i] ? Vec2<double>(rotation(x[phi_hat(i)] + p.arms[i].theta) * s.h_hat[i])
+                                                          : s.axis_hat[i])
+                             : 1.0;
+    }
+  }
+
+  /// A delta_hat or an axial force at zero, or every |eps_i| = pi/2 at once (for N = 2: D = 0).
+  static bool singular(const std::array<bool, n_events>& fired) {
+    bool all_cos = true;
+    for (int i = 0; i < N; ++i) {
+      if (fired[N + i] || fired[2 * N + i]) return true;
+      all_cos = all_cos && fired[i];
+    }
+    return all_cos;
+  }
+
+  std::array<double, 4> breakpoints() const {
+    return {p.adapt.t_on, p.adapt.t_off, p.motion.v_o.breakpoint(), p.motion.phi_dot.breakpoint()};
+  }
+};
+
+}  // namespace comanip
