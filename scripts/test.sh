@@ -9,9 +9,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$SECONDS
 stage() { echo "test.sh: $1 done at $((SECONDS - start)) s"; }
-cmake --preset ci && cmake --build --preset ci && ctest --preset ci
+# One command per line: under set -e a failure inside an && list does not stop
+# the script (a failed asan build once went on to fuzzing and exit status 0).
+cmake --preset ci
+cmake --build --preset ci
+ctest --preset ci
 stage "ci preset: build and tests"
-cmake --preset asan && cmake --build --preset asan && ctest --preset asan
+cmake --preset asan
+cmake --build --preset asan
+ctest --preset asan
 stage "asan preset: build and tests"
 bash scripts/fuzz.sh
 stage "fuzzing"

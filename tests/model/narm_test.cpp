@@ -145,7 +145,7 @@ TEST(NArm, TwoArmsWithSensingEqualTheFullModel) {
     const FullModel full(cfg.params);
     expect_same_runs(("narm(force) vs full, " + name).c_str(), cfg.integrator,
                      [&](const IntegratorOptions& o) { return run_narm(m, o); },
-                     [&](const IntegratorOptions& o) { return run_full(full, cfg.initial, o); });
+                     [&, &ini = cfg.initial](const IntegratorOptions& o) { return run_full(full, ini, o); });
   }
 }
 
@@ -158,7 +158,7 @@ TEST(NArm, TwoArmsWithoutSensingEqualTheReducedModel) {
     const ReducedModel red(cfg.params);
     expect_same_runs(("narm(exact) vs reduced, " + name).c_str(), cfg.integrator,
                      [&](const IntegratorOptions& o) { return run_narm(m, o); },
-                     [&](const IntegratorOptions& o) { return run_reduced(red, cfg.initial, o); });
+                     [&, &ini = cfg.initial](const IntegratorOptions& o) { return run_reduced(red, ini, o); });
   }
 }
 
