@@ -16,7 +16,9 @@ struct SimulateOptions {
 };
 
 void print_list() {
-  for (const auto& name : scenario_names()) {
+  std::vector<std::string> names = scenario_names();
+  for (const auto& n : narm_scenario_names()) names.push_back(n);
+  for (const auto& name : names) {
     const Config c = scenario(name);
     fmt::print("{}: {}\n", name, c.description);
     for (const auto& [k, v, u] : describe(c)) fmt::print("    {} = {}{}{}\n", k, v, u.empty() ? "" : " ", u);
@@ -51,7 +53,7 @@ std::function<int()> add_simulate(CLI::App& app) {
   auto* sub = app.add_subcommand("simulate", "integrate one scenario and write a CSV");
   auto o = std::make_shared<SimulateOptions>();
   o->config.add_to(*sub, "fig8");
-  sub->add_option("--model", o->model, "reduced | full | compliant (default: the scenario's, reduced)");
+  sub->add_option("--model", o->model, "reduced | full | compliant | narm (default: the scenario's, reduced)");
   sub->add_option("--integrator", o->integrator, "cvode | odeint | dop853 (default: cvode)");
   sub->add_option("--out", o->out, "output CSV (default: SCENARIO.csv)");
   sub->add_flag("--list", o->list, "list the built-in scenarios with their parameters");

@@ -6,6 +6,7 @@
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/model/end_effector.hpp"
 #include "comanip/model/lyapunov.hpp"
+#include "comanip/model/narm.hpp"
 #include "comanip/model/reduced.hpp"
 #include "comanip/version.hpp"
 
@@ -88,6 +89,54 @@ Simulation simulate_end_effector(const Config& c) {
   return s;
 }
 
+/// N-arm columns (docs/narm.md): per arm i the sensor force, its axial and transverse
+/// errors, the estimate errors and the load share; for the object its pose, twist,
+/// internal force norm, the internal-force system's smallest pivot and V_w.
+template <int N>
+Simulation simulate_narm_n(const Config& c, const NArmParams& np) {
+  const NArmModel<N> m(np);
+  const Vec2<double> F(np.load.force[0], np.load.force[1]);
+  auto row = [&](Table& tb, double t, const typename NArmModel<N>::State& x) {
+    typename NArmModel<N>::State dx;
+    m.rhs(t, x, dx);
+    const auto s = m.snapshot(t, x);
+    const double w = np.motion.phi_dot(t);
+    for (double v : {t, x[0], x[1], x[2], s.V.x(), s.V.y(), s.omega, s.omega - w, s.psi, s.internal_norm,
+                     s.min_pivot, m.lyapunov(x), m.lyapunov_rate(x, dx)})
+      tb.data.push_back(v);
+    for (int i = 0; i < N; ++i) {
+      const double share = F.squaredNorm() > 0 ? F.dot(s.f[i]) / F.squaredNorm() : 0.0;
+      for (double v : {s.f[i].x(), s.f[i].y(), s.df_axial[i], s.df_trans[i], s.eps_geometric[i], s.eps[i],
+                       1.0 / x[NArmModel<N>::delta_hat(i)] - m.d, share})
+        tb.data.push_back(v);
+    }
+  };
+  Simulation s = run_model(c, m, m.initial_state(), row);
+  s.table.columns = {"t", "p_ox", "p_oy", "phi_o", "v_ox", "v_oy", "omega", "omega_err", "psi", "f_int",
+                     "min_pivot", "V_w", "V_w_dot"};
+  s.table.units = {"s", "m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "m/s", "N", "m/(N s)", "1", "1/s"};
+  for (int i = 1; i <= N; ++i) {
+    for (const char* col : {"f{}_x", "f{}_y", "df{}", "dft{}", "eps{}", "eps{}_used", "d_hat{}_err", "share{}"})
+      s.table.columns.push_back(fmt::format(fmt::runtime(col), i));
+    for (const char* u : {"N", "N", "N", "N", "rad", "rad", "m", "1"}) s.table.units.push_back(u);
+  }
+  return s;
+}
+
+Simulation simulate_narm(const Config& c) {
+  const NArmParams np = narm_params(c);
+  np.validate();
+  switch (np.arms.size()) {
+    case 2: return simulate_narm_n<2>(c, np);
+    case 3: return simulate_narm_n<3>(c, np);
+    case 4: return simulate_narm_n<4>(c, np);
+    case 5: return simulate_narm_n<5>(c, np);
+    case 6: return simulate_narm_n<6>(c, np);
+  }
+  static_assert(max_arms == 6, "instantiate every N up to max_arms");
+  return {};
+}
+
 }  // namespace
 
 Simulation simulate(const Config& c) {
@@ -96,6 +145,7 @@ Simulation simulate(const Config& c) {
     case ModelKind::reduced: return simulate_reduced(c);
     case ModelKind::full: return simulate_end_effector<FullModel>(c);
     case ModelKind::compliant: return simulate_end_effector<CompliantModel>(c);
+    case ModelKind::narm: return simulate_narm(c);
   }
   return {};
 }
@@ -109,6 +159,14 @@ Metadata metadata(const Config& c, const Simulation& s) {
   for (const auto& [k, v, u] : describe(c)) {
     m.emplace_back(k, v);
     if (!u.empty()) m.emplace_back("unit." + k, u);
+  }
+  if (c.model == ModelKind::narm) {
+    m.emplace_back("narm.columns", "per arm i: f{i}_x, f{i}_y sensor force in {R}; df{i}, dft{i} force error along and "
+                                   "across the arm's axis in its estimated object frame; eps{i} = phi_hat_i + theta_i - "
+                                   "phi_o, eps{i}_used as the arm senses it; d_hat{i}_err = d_hat_i - d; share{i} = "
+                                   "F_ext . f_i / |F_ext|^2 (0 without a load) (docs/narm.md)");
+    m.emplace_back("narm.d", fmt::format("{}", narm_params(c).d()));
+    m.emplace_back("unit.narm.d", "m");
   }
   m.emplace_back("status", to_string(s.status));
   if (!s.message.empty()) m.emplace_back("status_message", s.message);

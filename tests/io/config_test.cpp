@@ -33,6 +33,8 @@ Sample sample_for(const ConfigKey& k) {
     std::string v = k.name == "run.model"        ? "full"
                     : k.name == "run.integrator" ? "odeint"
                     : k.name.ends_with(".kind")  ? "step"
+                    : k.name == "narm.sensing"   ? "exact"
+                    : k.name == "narm.law"       ? "per_arm"
                                                  : "printed";  // variants.*
     return {v, "\"" + v + "\""};
   }
@@ -133,7 +135,7 @@ TEST(Config, WrongTypeNamesTheKey) {
   EXPECT_EQ(message_of([&] { apply_assignment(c, "adapt.enabled=maybe"); }),
             "adapt.enabled must be true or false, got 'maybe'");
   EXPECT_EQ(message_of([&] { apply_assignment(c, "run.model=rigid"); }),
-            "model must be reduced, full or compliant, got 'rigid'");
+            "model must be reduced, full, compliant or narm, got 'rigid'");
   EXPECT_NE(message_of([&] { apply_assignment(c, "integrator.max_steps=2.5"); }).find("integrator.max_steps"),
             std::string::npos);
   EXPECT_EQ(message_of([&] { apply_toml_string(c, "[plant]\nd = \"big\"\n", "t.toml"); }),
@@ -199,7 +201,10 @@ TEST(Config, NonFiniteDegreeKeysNameTheKey) {
 
 TEST(Config, ScenariosValidateAndUnknownScenarioListsKnownOnes) {
   for (const auto& n : scenario_names()) EXPECT_NO_THROW(scenario(n).validate()) << n;
-  EXPECT_EQ(message_of([] { scenario("fig6"); }), "unknown scenario 'fig6' (known: fig5, fig7, fig8, fig9)");
+  for (const auto& n : narm_scenario_names()) EXPECT_NO_THROW(scenario(n).validate()) << n;
+  EXPECT_EQ(message_of([] { scenario("fig6"); }),
+            "unknown scenario 'fig6' (known: fig5, fig7, fig8, fig9, narm-fig8, narm-fig9, narm-triangle, narm-square, "
+            "narm-bar, narm-load)");
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "comanip/io/config.hpp"
 
 #include <charconv>
+#include <limits>
 #include <cmath>
 #include <numbers>
 #include <fmt/format.h>
@@ -93,7 +94,7 @@ std::vector<ConfigKey> make_keys() {
   constexpr double deg = std::numbers::pi / 180;
   std::vector<ConfigKey> k;
 #define REF(expr) [](Config & c) -> double& { return c.expr; }
-  k.push_back({"run.model", "", "reduced | full | compliant", Type::text,
+  k.push_back({"run.model", "", "reduced | full | compliant | narm", Type::text,
                [](Config& c, const ConfigValue& v) { c.model = model_from_string(v.text); },
                [](const Config& c) { return std::string(to_string(c.model)); }});
   k.push_back({"run.integrator", "", "cvode | odeint | dop853", Type::text,
@@ -132,6 +133,28 @@ std::vector<ConfigKey> make_keys() {
                           Variants::Force::derived, Variants::Force::printed, "derived"));
   k.push_back(variant_key("variants.sensing", "sensing (44): wrapped | printed", &Variants::sensing,
                           Variants::Sensing::wrapped, Variants::Sensing::printed, "wrapped"));
+  k.push_back({"narm.sensing", "", "N-arm eps_i: force (44) | exact", Type::text,
+               [](Config& c, const ConfigValue& v) {
+                 if (v.text == "force") c.narm.sensing = NArmSensing::force;
+                 else if (v.text == "exact") c.narm.sensing = NArmSensing::exact;
+                 else throw std::invalid_argument(fmt::format("narm.sensing must be force or exact, got '{}'", v.text));
+               },
+               [](const Config& c) { return std::string(to_string(c.narm.sensing)); }});
+  k.push_back({"narm.law", "", "N-arm scale law: shared (37) | per_arm", Type::text,
+               [](Config& c, const ConfigValue& v) {
+                 if (v.text == "shared") c.narm.law = NArmAdaptation::Law::shared;
+                 else if (v.text == "per_arm") c.narm.law = NArmAdaptation::Law::per_arm;
+                 else throw std::invalid_argument(fmt::format("narm.law must be shared or per_arm, got '{}'", v.text));
+               },
+               [](const Config& c) { return std::string(to_string(c.narm.law)); }});
+  k.push_back(number_key("load.force_x", "N", "external force on the object, x in {R}", REF(narm.load.force[0])));
+  k.push_back(number_key("load.force_y", "N", "external force on the object, y in {R}", REF(narm.load.force[1])));
+  k.push_back(number_key("load.point_x", "m", "where it acts, x in the object frame", REF(narm.load.point[0])));
+  k.push_back(number_key("load.point_y", "m", "where it acts, y in the object frame", REF(narm.load.point[1])));
+  k.push_back(number_key("load.torque", "N m", "pure external torque", REF(narm.load.torque)));
+  k.push_back({"load.compensate", "", "arms add their estimated load share to their desired force", Type::boolean,
+               [](Config& c, const ConfigValue& v) { c.narm.load.compensate = v.boolean; },
+               [](const Config& c) { return std::string(c.narm.load.compensate ? "true" : "false"); }});
   k.push_back(number_key("integrator.rtol", "", "relative tolerance", REF(integrator.rtol)));
   k.push_back(number_key("integrator.atol", "", "absolute tolerance", REF(integrator.atol)));
   k.push_back({"integrator.max_steps", "", "total internal steps allowed", Type::number,
@@ -178,6 +201,45 @@ void one_line_errors(F f) {
   }
 }
 
+/// One `[[arm]]` table (docs/narm.md); i is 0-based.
+NArm parse_arm(const toml::node& node, std::size_t i, const std::string& source) {
+  constexpr double deg = std::numbers::pi / 180;
+  const auto* t = node.as_table();
+  if (!t)
+    throw std::invalid_argument(
+        fmt::format("{}:{}: arm[{}] must be a table ([[arm]])", source, node.source().begin.line, i + 1));
+  NArm a;
+  a.d_hat0 = std::numeric_limits<double>::quiet_NaN();  // initial.d_hat unless given
+  for (const auto& [k, n] : *t) {
+    const toml::node& v = n;
+    const std::string name = fmt::format("arm[{}].{}", i + 1, std::string(k.str()));
+    const std::string where = fmt::format("{}:{}", source, v.source().begin.line);
+    auto number = [&]() {
+      if (auto x = v.value<double>()) return *x;
+      throw std::invalid_argument(fmt::format("{}: {} must be a number", where, name));
+    };
+    const std::string field(k.str());
+    if (field == "r") {
+      const auto* arr = v.as_array();
+      if (!arr || arr->size() != 2 || !(*arr)[0].value<double>() || !(*arr)[1].value<double>())
+        throw std::invalid_argument(fmt::format("{}: {} must be [x, y] in m", where, name));
+      a.r = {*(*arr)[0].value<double>(), *(*arr)[1].value<double>()};
+    } else if (field == "theta_deg") a.theta = number() * deg;
+    else if (field == "axis_deg") a.axis = number() * deg;
+    else if (field == "k_p") a.k_p = number();
+    else if (field == "k_t") a.k_t = number();
+    else if (field == "f_d") a.f_d = number();
+    else if (field == "k_eps") a.k_eps = number();
+    else if (field == "eps_deg") a.eps0 = number() * deg;
+    else if (field == "d_hat") a.d_hat0 = number();
+    else
+      throw std::invalid_argument(fmt::format(
+          "{}: unknown key '{}' (an [[arm]] has r, theta_deg, axis_deg, k_p, k_t, f_d, k_eps, eps_deg, d_hat)", where,
+          name));
+  }
+  return a;
+}
+
 void walk(Config& c, const toml::table& t, const std::string& prefix, const std::string& source) {
   for (const auto& [k, n] : t) {
     const toml::node& node = n;  // a plain reference: clang 14 cannot capture a structured binding
@@ -186,6 +248,13 @@ void walk(Config& c, const toml::table& t, const std::string& prefix, const std:
       const auto& s = node.source().begin;
       return fmt::format("{}:{}", source, s.line);
     };
+    if (key == "arm") {  // [[arm]] tables replace the scenario's arms
+      const auto* arr = node.as_array();
+      if (!arr) throw std::invalid_argument(fmt::format("{}: arm must be an array of tables ([[arm]])", where()));
+      c.narm.arms.clear();
+      for (std::size_t i = 0; i < arr->size(); ++i) c.narm.arms.push_back(parse_arm((*arr)[i], i, source));
+      continue;
+    }
     if (const auto* sub = node.as_table()) {
       walk(c, *sub, key, source);
       continue;
@@ -218,6 +287,7 @@ const char* to_string(ModelKind m) {
     case ModelKind::reduced: return "reduced";
     case ModelKind::full: return "full";
     case ModelKind::compliant: return "compliant";
+    case ModelKind::narm: return "narm";
   }
   return "?";
 }
@@ -226,13 +296,28 @@ ModelKind model_from_string(const std::string& s) {
   if (s == "reduced") return ModelKind::reduced;
   if (s == "full") return ModelKind::full;
   if (s == "compliant") return ModelKind::compliant;
-  throw std::invalid_argument(fmt::format("model must be reduced, full or compliant, got '{}'", s));
+  if (s == "narm") return ModelKind::narm;
+  throw std::invalid_argument(fmt::format("model must be reduced, full, compliant or narm, got '{}'", s));
 }
 
 void Config::validate() const {
   params.validate();
   initial.validate();
   integrator.validate();
+  if (model == ModelKind::narm) narm_params(*this).validate();
+}
+
+NArmParams narm_params(const Config& c) {
+  NArmParams p = from_paper(c.params, c.initial);
+  if (!c.narm.arms.empty()) {
+    p.arms = c.narm.arms;
+    for (auto& a : p.arms)
+      if (std::isnan(a.d_hat0)) a.d_hat0 = c.initial.d_hat;
+  }
+  p.load = c.narm.load;
+  p.adapt.law = c.narm.law;
+  p.sensing = c.narm.sensing;
+  return p;
 }
 
 const std::vector<ConfigKey>& config_keys() {
@@ -295,6 +380,19 @@ std::vector<std::array<std::string, 3>> describe(const Config& c) {
   std::vector<std::array<std::string, 3>> out;
   for (const auto& k : config_keys())
     if (k.get) out.push_back({k.name, k.get(c), k.unit});
+  for (std::size_t i = 0; i < c.narm.arms.size(); ++i) {
+    const NArm& a = c.narm.arms[i];
+    auto key = [&](const char* f) { return fmt::format("arm[{}].{}", i + 1, f); };
+    out.push_back({key("r"), fmt::format("[{}, {}]", a.r[0], a.r[1]), "m"});
+    out.push_back({key("theta_deg"), num(deg(a.theta)), "deg"});
+    out.push_back({key("axis_deg"), std::isnan(a.axis) ? std::string("direction of r") : num(deg(a.axis)), "deg"});
+    out.push_back({key("k_p"), num(a.k_p), "m/(N s)"});
+    out.push_back({key("k_t"), num(a.k_t), "m/(N s)"});
+    out.push_back({key("f_d"), num(a.f_d), "N"});
+    out.push_back({key("k_eps"), num(a.k_eps), "1/s"});
+    out.push_back({key("eps_deg"), num(deg(a.eps0)), "deg"});
+    out.push_back({key("d_hat"), num(std::isnan(a.d_hat0) ? c.initial.d_hat : a.d_hat0), "m"});
+  }
   return out;
 }
 

@@ -8,13 +8,24 @@
 #include <vector>
 
 #include "comanip/integrate/options.hpp"
+#include "comanip/model/narm_params.hpp"
 #include "comanip/model/parameters.hpp"
 
 namespace comanip {
 
-enum class ModelKind { reduced, full, compliant };
+enum class ModelKind { reduced, full, compliant, narm };
 const char* to_string(ModelKind m);
 ModelKind model_from_string(const std::string& s);  ///< throws std::invalid_argument
+
+/// The N-arm model's settings (docs/narm.md). TOML `[[arm]]` tables fill `arms`
+/// (fields r = [x, y] in m, theta_deg, axis_deg, k_p, k_t, f_d, k_eps, eps_deg, d_hat);
+/// without them `--model narm` is the paper's two arms from plant/force/adapt/initial.
+struct NArmConfig {
+  std::vector<NArm> arms;  ///< d_hat0 NaN: initial.d_hat
+  NArmLoad load;
+  NArmAdaptation::Law law = NArmAdaptation::Law::shared;
+  NArmSensing sensing = NArmSensing::force;
+};
 
 struct Config {
   std::string scenario = "custom";
@@ -24,8 +35,12 @@ struct Config {
   ModelParams params;
   Initial initial;
   IntegratorOptions integrator;
+  NArmConfig narm;
   void validate() const;  ///< throws std::invalid_argument naming the field
 };
+
+/// The N-arm parameters of a config (not validated).
+NArmParams narm_params(const Config& c);
 
 /// A config value as written: TOML numbers and booleans arrive typed, `--set`
 /// values arrive as text and are parsed by the key's type.

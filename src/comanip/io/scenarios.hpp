@@ -8,6 +8,8 @@
 namespace comanip {
 
 std::vector<std::string> scenario_names();
+/// The N-arm model's scenarios (docs/narm.md), also resolved by scenario().
+std::vector<std::string> narm_scenario_names();
 /// Throws std::invalid_argument for an unknown name (the message lists the known ones).
 Config scenario(const std::string& name);
 
