@@ -52,4 +52,7 @@ def test_simulate_list_prints_degrees_as_given(workdir):
     assert rc == 0
     assert "    initial.eps1_deg = 30 deg\n" in out
     assert "    initial.eps2_deg = -15 deg\n" in out
-    assert "999999" not in out
+    # only the angles go through radians; computed grasp positions print their own shortest form
+    for line in out.splitlines():
+        if "_deg = " in line:
+            assert "999999" not in line and "000001" not in line, line
