@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 
+#include "comanip/integrate/stepper.hpp"
 #include "comanip/model/coordination.hpp"
 #include "comanip/model/narm.hpp"
 #include "comanip/model/narm_closed_forms.hpp"
@@ -176,7 +177,7 @@ TEST(NArmClosedForms, ThreeArmForcesEqualTheModelsSolve) {
     const auto fr = edge_forces(g, in.err, in.task);
     const auto ls = eigenvalues<3>(fr.S);
     const double kappa = ls.maxCoeff() / ls.minCoeff() + lm.maxCoeff() / lm.minCoeff();
-    if (!(lm.minCoeff() > 0) || kappa > 1e8) {  // near the singular set (7.3): not a test of the formula
+    if (!(lm.minCoeff() > 0) || kappa > 1e8) {  // near the singular set (7.8): not a test of the formula
       ++skipped;
       continue;
     }
@@ -458,6 +459,183 @@ TEST(NArmClosedForms, TwoArmsBoundIsHalfD) {
     ASSERT_NEAR(def.lambda_min_M_bound, D / 2, 8 * machine_eps * D);
     ASSERT_NEAR(s.min_pivot, D / 2, 16 * machine_eps * (rc.params.force.k_p1 + rc.params.force.k_p2)) << k;
   }
+}
+
+// ---------------------------------------------------------------- 4. sensing (44) at the goal
+
+/// The regular polygon of tests/model/narm_test.cpp (circumradius, squeeze f_d, k_t = 0.001
+/// unless given, arm frames turned by 0.3 i rad, the sinusoidal motion), exact sizes.
+NArmParams polygon(int n, double radius, double f_d, double k_t = 0.001) {
+  NArmParams p;
+  p.arms.assign(n, NArm{});
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * std::numbers::pi * i / n + std::numbers::pi;
+    p.arms[i].r = {radius * std::cos(a), radius * std::sin(a)};
+    p.arms[i].f_d = f_d;
+    p.arms[i].k_t = k_t;
+    p.arms[i].theta = 0.3 * i;
+  }
+  const double d = p.d();
+  for (auto& a : p.arms) a.d_hat0 = d;
+  p.motion.v_o = Signal::sinusoid(0.03, 2 * std::numbers::pi / 7.0);
+  p.motion.phi_dot = Signal::sinusoid(0.06, 2 * std::numbers::pi / 20.0);
+  return p;
+}
+
+/// The sensed errors eps^s (44 generalised: the angle from the force's line to the line of
+/// the force the arm wants) from the closed-form forces.
+Eigen::Vector3d sensed_closed_form(const NArmEdgeGeometry<3>& g, const NArmEstimateErrors<double, 3>& x,
+                                   const NArmTask<double, 3>& task) {
+  const auto fr = edge_forces(g, x, task);
+  Eigen::Vector3d out;
+  for (int i = 0; i < 3; ++i) {
+    const Vec2<double> ref = rotation(x.eps[i]) * task.h[i];
+    const double c = fr.f[i].x() * ref.y() - fr.f[i].y() * ref.x(), dd = fr.f[i].dot(ref);
+    out[i] = std::atan2(c * dd, dd * dd);
+  }
+  return out;
+}
+
+/// The linearised (eps, delta_hat) dynamics at the goal with force sensing and the shared law,
+/// assembled from the closed forms: eps_dot = (delta_hat - delta) psi_0 - k_eps eps^s,
+/// delta_hat_dot = -k_delta psi_0 sum eps^s, eps^s by central differences of sensed_closed_form.
+Eigen::Matrix<double, 6, 6> closed_form_block(const NArmModel<3>& m, double t, double h) {
+  const NArmEdgeGeometry<3> g(m);
+  NArmTask<double, 3> task;
+  task.v_o = m.p.motion.v_o(t);
+  task.phi_dot = m.p.motion.phi_dot(t);
+  for (int i = 0; i < 3; ++i) task.h[i] = m.h[i];
+  const double delta = 1 / m.d, psi0 = task.phi_dot * m.d;
+  Eigen::Matrix<double, 3, 6> P;  // d eps^s / d (eps, delta_hat)
+  for (int j = 0; j < 6; ++j) {
+    NArmEstimateErrors<double, 3> a{{0, 0, 0}, {1, 1, 1}}, b = a;
+    if (j < 3) {
+      a.eps[j] += h;
+      b.eps[j] -= h;
+    } else {
+      a.scale[j - 3] = 1 / ((delta + h) * m.d);
+      b.scale[j - 3] = 1 / ((delta - h) * m.d);
+    }
+    P.col(j) = (sensed_closed_form(g, a, task) - sensed_closed_form(g, b, task)) / (2 * h);
+  }
+  Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int i = 0; i < 3; ++i) {
+    J.row(i) = -m.p.arms[i].k_eps * P.row(i);
+    J(i, 3 + i) += psi0;
+    J.row(3 + i) = -m.p.adapt.k_delta * psi0 * P.colwise().sum();
+  }
+  return J;
+}
+
+double max_real(const Eigen::MatrixXd& J) {
+  return Eigen::EigenSolver<Eigen::MatrixXd>(J).eigenvalues().real().maxCoeff();
+}
+
+
+/// Largest real part of the model's autodiff Jacobian at the goal at time t, any N.
+template <int N>
+double model_growth_n(const NArmParams& p, double t) {
+  const NArmModel<N> m(p);
+  return max_real(autodiff_jacobian(m, t, m.initial_state()));
+}
+
+// The goal's instability under force sensing (docs/narm.md, 7.10) from the closed forms: the
+// linearised block built from them has the model's growth rate; for axial-only gains the
+// coupling matrix Q A of (7.10) is the closed forms' derivative of eps^s.
+TEST(NArmClosedForms, ForceSensingLinearisationFromTheClosedForms) {
+  const double t = 1.0;
+  for (double k_t : {0.001, 0.0}) {
+    NArmParams p = polygon(3, 0.3, -5.0, k_t);
+    p.sensing = NArmSensing::force;
+    const NArmModel<3> m(p);
+    const double model = model_growth_n<3>(p, t);
+    const double cf = std::max(0.0, max_real(closed_form_block(m, t, 1e-5)));
+    const double cf2 = std::max(0.0, max_real(closed_form_block(m, t, 5e-6)));
+    // central differences: Richardson estimate of the truncation, and the model's zero
+    // eigenvalues at rounding (1e3 ulps of k_eps, as narm_test)
+    const double tol = 10 * std::abs(cf - cf2) + 1e3 * machine_eps * 0.5;
+    EXPECT_NEAR(cf2, model, tol) << "k_t = " << k_t;
+    std::printf("[ narm closed forms ] triangle r = 0.3 m, f_d = -5 N, k_t = %g: growth rate at the goal, t = %g s: "
+                "model %.6g 1/s, closed-form block %.6g 1/s\n",
+                k_t, t, model, cf2);
+  }
+  // the explicit coupling (7.10), axial-only: P_eps = I + Q A_eps, P_s = Q A_s against differences
+  const NArmParams p = polygon(3, 0.3, -5.0, 0.0);
+  const NArmModel<3> m(p);
+  const NArmEdgeGeometry<3> g(m);
+  const auto sc = sensing_coupling(g, {-5.0, -5.0, -5.0}, p.motion.v_o(t), p.motion.phi_dot(t));
+  NArmTask<double, 3> task;
+  task.v_o = p.motion.v_o(t);
+  task.phi_dot = p.motion.phi_dot(t);
+  for (int i = 0; i < 3; ++i) task.h[i] = m.h[i];
+  auto derivative = [&](double h) {
+    Eigen::Matrix<double, 3, 6> D;
+    for (int j = 0; j < 6; ++j) {
+      NArmEstimateErrors<double, 3> a{{0, 0, 0}, {1, 1, 1}}, b = a;
+      (j < 3 ? a.eps[j] : a.scale[j - 3]) += h;
+      (j < 3 ? b.eps[j] : b.scale[j - 3]) -= h;
+      D.col(j) = (sensed_closed_form(g, a, task) - sensed_closed_form(g, b, task)) / (2 * h);
+    }
+    return D;
+  };
+  const Eigen::Matrix<double, 3, 6> D1 = derivative(1e-5), D2 = derivative(5e-6);
+  Eigen::Matrix<double, 3, 6> P;
+  P << sc.P_eps, sc.P_s;
+  const double tol = 10 * (D1 - D2).cwiseAbs().maxCoeff() + 1e6 * machine_eps * P.cwiseAbs().maxCoeff();
+  EXPECT_LE((D2 - P).cwiseAbs().maxCoeff(), tol);
+  const Eigen::Matrix3d QA = sc.Q * sc.A_eps;
+  const Eigen::Vector3cd ev = Eigen::EigenSolver<Eigen::Matrix3d>(sc.P_eps).eigenvalues();
+  std::printf("[ narm closed forms ] axial-only triangle, t = %g s: |P - differences| %.3g (tol %.3g); coupling "
+              "|Q A_eps|_2 = %.4g; eigenvalues of P_eps %.4g%+.3gi, %.4g%+.3gi, %.4g%+.3gi\n",
+              t, (D2 - P).cwiseAbs().maxCoeff(), tol, QA.jacobiSvd().singularValues()(0), ev[0].real(), ev[0].imag(),
+              ev[1].real(), ev[1].imag(), ev[2].real(), ev[2].imag());
+}
+
+
+// The squeeze rule (7.11): Q A_eps is linear in (v_o^d, phi_dot^d) and Q scales as 1/f_d, so
+// |Q A_eps(t)|_2 <= (|v_o|max |Q_1 A_v| + |phi_dot|max |Q_1 A_w|) / |f_d| =: beta_1 / |f_d| for every t
+// (Q_1: Q at f_d = 1). For |f_d| > beta_1 the linearised orientation loop with exact sizes
+// contracts eps^T K^-1 eps at every t (a written argument); the full linearisation
+// (with the size adaptation) is checked at frozen instants only.
+TEST(NArmClosedForms, SqueezeRuleStabilisesForceSensingAtTheGoal) {
+  for (double k_t : {0.0, 0.001}) {
+    const NArmParams base = polygon(3, 0.3, -1.0, k_t);
+    const NArmModel<3> m(base);
+    const NArmEdgeGeometry<3> g(m);
+    const auto cv = sensing_coupling(g, {1.0, 1.0, 1.0}, 1.0, 0.0), cw = sensing_coupling(g, {1.0, 1.0, 1.0}, 0.0, 1.0);
+    const double beta1 = 0.03 * (cv.Q * cv.A_eps).jacobiSvd().singularValues()(0) +
+                         0.06 * (cw.Q * cw.A_eps).jacobiSvd().singularValues()(0);
+    // the paper's squeeze, 5 N, is below the rule here: the model's goal is unstable
+    NArmParams paper = polygon(3, 0.3, -5.0, k_t);
+    EXPECT_GT(beta1, 5.0);
+    EXPECT_GT(model_growth_n<3>(paper, 1.0), 0.1);
+    // 1.25 times the rule's bound
+    const double f_d = -1.25 * beta1;
+    NArmParams q = polygon(3, 0.3, f_d, k_t);
+    double worst = -1e300, worst_block = -1e300;
+    for (int k = 0; k <= 40; ++k) {
+      const double t = 0.5 * k;
+      worst = std::max(worst, model_growth_n<3>(q, t));
+      const NArmModel<3> mq(q);
+      const auto c = sensing_coupling(NArmEdgeGeometry<3>(mq), {f_d, f_d, f_d}, q.motion.v_o(t), q.motion.phi_dot(t));
+      ASSERT_LT((c.Q * c.A_eps).jacobiSvd().singularValues()(0), 1.0) << t;  // the bound holds at the samples
+      Eigen::Matrix3d K = Eigen::Matrix3d::Zero();
+      for (int i = 0; i < 3; ++i) K(i, i) = q.arms[i].k_eps;
+      worst_block = std::max(worst_block, max_real(-K * c.P_eps));
+    }
+    // the full Jacobian's zero eigenvalues (object position and angle, the size modes where
+    // phi_dot^d = 0) include a defective pair, perturbed by rounding to O(sqrt(eps)) of k_eps
+    const double zero = std::sqrt(machine_eps) * 0.5;
+    EXPECT_LE(worst, zero) << "k_t = " << k_t;
+    EXPECT_LT(worst_block, 0.0);
+    std::printf("[ narm closed forms ] squeeze rule, triangle r = 0.3 m, k_t = %g: beta_1 = %.4g N; at f_d = %.4g N "
+                "the largest growth rate over 41 frozen instants in [0, 20] s is %.3g 1/s (orientation block %.4g)\n",
+                k_t, beta1, f_d, worst, worst_block);
+  }
+  // the square (beyond the N = 3 closed forms): sampled only, the model's growth rate at t = 1
+  for (double f_d : {-5.0, -50.0, -200.0})
+    std::printf("[ narm closed forms ] square r = 0.3 m, k_t = 0.001, f_d = %g N: growth rate at t = 1 s %.4g 1/s\n",
+                f_d, model_growth_n<4>(polygon(4, 0.3, f_d), 1.0));
 }
 
 }  // namespace

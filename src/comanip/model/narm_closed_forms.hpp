@@ -180,7 +180,7 @@ COMANIP_CLOSED_FORM NArmEdgeForces<T, N> edge_forces(const NArmEdgeGeometry<N>& 
 }
 
 /// The definiteness of the internal-force system from the gains and the estimated axes
-/// (docs/narm.md, 7.3): det S by Cauchy-Binet over the columns of W, S's invariants, and
+/// (docs/narm.md, (7.8)-(7.9)): det S by Cauchy-Binet over the columns of W, S's invariants, and
 /// the lower bound on the smallest eigenvalue of Z^T B Z (any orthonormal Z of null G).
 template <class T>
 struct InternalDefiniteness {
@@ -232,7 +232,7 @@ COMANIP_CLOSED_FORM InternalDefiniteness<T> internal_definiteness(const NArmEdge
   return out;
 }
 
-/// The zero-force-error set (docs/narm.md, 7.2), N = 3: given the orientation errors, the
+/// The zero-force-error set (docs/narm.md, (7.5)), N = 3: given the orientation errors, the
 /// size ratios s_i that make the commands rigid (C v^d = 0, linear in s):
 ///   sum_i s_i phi_dot^d C_{:,i} R_i J r_i = -sum_i C_{:,i} R_i u^d.
 /// det is that system's determinant (0: no unique s).
@@ -266,7 +266,7 @@ COMANIP_CLOSED_FORM ZeroForceScales<T> zero_force_scales(const NArmEdgeGeometry<
 
 /// Axial-only gains (k_t,i = 0), N = 3: the axial force errors alpha_i^T e_i from the
 /// commands alone, k_p,i (alpha_i^T e_i) = -[W_a^-1 C v^d]_i, W_a = [C_{:,i} a_hat_i]
-/// (docs/narm.md, 7.2). det_W = det W_a: zero exactly where det S = 0.
+/// (docs/narm.md, (7.6)). det_W = det W_a: zero exactly where det S = 0.
 template <class T>
 struct AxialErrors {
   std::array<T, 3> df_axial;
@@ -285,7 +285,8 @@ COMANIP_CLOSED_FORM AxialErrors<T> axial_errors(const NArmEdgeGeometry<3>& g, co
   return out;
 }
 
-/// The excitation determinant (45) generalised, N = 3: det of d(C v^d)/d eps = [C_{:,i} J v_i^d].
+/// The excitation determinant (45) generalised, N = 3 (docs/narm.md, (7.7)):
+/// det of d(C v^d)/d eps = [C_{:,i} J v_i^d].
 /// Where it is non-zero (and the sizes are known) the zero-force-error set is locally the
 /// single point of the current eps; at the goal it vanishes exactly where the lines through
 /// the grasps along their desired velocities are concurrent or parallel: phi_dot^d = 0, or
@@ -295,6 +296,38 @@ COMANIP_CLOSED_FORM T excitation_determinant(const NArmEdgeGeometry<3>& g, const
   Eigen::Matrix<T, 3, 3> A;
   for (int i = 0; i < 3; ++i) A.col(i) = edge_column<T, 3>(g, i, Vec2<T>(normal(fr.v_d[i])));
   return A.determinant();
+}
+
+/// The generalised sensing (44) linearised at the goal (eps = 0, s = 1), N = 3, axial-only
+/// gains, no load, a self-equilibrated squeeze h_i = -f_d,i alpha_i (docs/narm.md, (7.10)):
+///   eps^s = P_eps eps + P_s (s - 1),  P_eps = I + Q A_eps,  P_s = Q A_s,
+///   Q = diag(1/f_d) G_N^-1 G_A diag(1/k_p) W_a^-1,
+/// G_A, G_N: the wrenches of unit forces along alpha_i and n(alpha_i) at r_i; W_a = [C_{:,i} alpha_i];
+/// A_eps = [C_{:,i} J v_i^d], A_s = [C_{:,i} phi_dot^d J r_i]: d(C v^d)/d eps and d/ds.
+/// For arms that know eps_i, P_eps = I and P_s = 0. Plain double: an analysis, not a right-hand side.
+struct SensingCoupling {
+  Eigen::Matrix3d Q, A_eps, A_s, P_eps, P_s;
+};
+
+inline SensingCoupling sensing_coupling(const NArmEdgeGeometry<3>& g, const std::array<double, 3>& f_d, double v_o,
+                                        double phi_dot) {
+  Eigen::Matrix3d GA, GN, W, F_inv = Eigen::Matrix3d::Zero(), K_inv = Eigen::Matrix3d::Zero();
+  SensingCoupling out;
+  for (int i = 0; i < 3; ++i) {
+    const Vec2<double> a = g.alpha[i], n = normal(a), Jr = normal(g.r[i]);
+    GA.col(i) << a, g.r[i].x() * a.y() - g.r[i].y() * a.x();
+    GN.col(i) << n, g.r[i].x() * n.y() - g.r[i].y() * n.x();
+    W.col(i) = edge_column<double, 3>(g, i, a);
+    const Vec2<double> v_d(-phi_dot * g.r[i].y(), v_o + phi_dot * g.r[i].x());  // the goal's commands
+    out.A_eps.col(i) = edge_column<double, 3>(g, i, Vec2<double>(normal(v_d)));
+    out.A_s.col(i) = edge_column<double, 3>(g, i, Vec2<double>(phi_dot * Jr));
+    F_inv(i, i) = 1.0 / f_d[i];
+    K_inv(i, i) = 1.0 / g.k_p[i];
+  }
+  out.Q = F_inv * GN.inverse() * GA * K_inv * W.inverse();
+  out.P_eps = Eigen::Matrix3d::Identity() + out.Q * out.A_eps;
+  out.P_s = out.Q * out.A_s;
+  return out;
 }
 
 }  // namespace comanip
