@@ -532,9 +532,11 @@ double max_real(const Eigen::MatrixXd& J) {
 }
 
 
-/// Largest real part of the model's autodiff Jacobian at the goal at time t, any N.
+/// Largest real part of the model's autodiff Jacobian at the goal at time t (N = 3 only:
+/// each N's autodiff instantiation costs compile time, which the CI budget pays twice).
 template <int N>
 double model_growth_n(const NArmParams& p, double t) {
+  static_assert(N == 3);
   const NArmModel<N> m(p);
   return max_real(autodiff_jacobian(m, t, m.initial_state()));
 }
@@ -632,10 +634,6 @@ TEST(NArmClosedForms, SqueezeRuleStabilisesForceSensingAtTheGoal) {
                 "the largest growth rate over 41 frozen instants in [0, 20] s is %.3g 1/s (orientation block %.4g)\n",
                 k_t, beta1, f_d, worst, worst_block);
   }
-  // the square (beyond the N = 3 closed forms): sampled only, the model's growth rate at t = 1
-  for (double f_d : {-5.0, -50.0, -200.0})
-    std::printf("[ narm closed forms ] square r = 0.3 m, k_t = 0.001, f_d = %g N: growth rate at t = 1 s %.4g 1/s\n",
-                f_d, model_growth_n<4>(polygon(4, 0.3, f_d), 1.0));
 }
 
 }  // namespace
