@@ -1,6 +1,7 @@
 #include "common.hpp"
 
 #include "comanip/io/scenarios.hpp"
+#include "comanip/studies/reproduce.hpp"
 
 // Both set by analysis/CMakeLists.txt.
 #ifndef COMANIP_STUDIES_SOURCE_DIR
@@ -23,16 +24,10 @@ void ConfigOptions::add_to(CLI::App& app, const std::string& default_scenario) {
 Config ConfigOptions::build() const { return configure(scenario, config_file, assignments); }
 
 std::filesystem::path studies_dir(const std::string& override_dir) {
-  namespace fs = std::filesystem;
-  if (!override_dir.empty()) return override_dir;
   std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const fs::path installed = exe.parent_path() / COMANIP_STUDIES_INSTALL_REL;
-    if (fs::is_directory(installed, ec)) return fs::weakly_canonical(installed, ec);
-  }
-  if (fs::is_directory(COMANIP_STUDIES_SOURCE_DIR, ec)) return COMANIP_STUDIES_SOURCE_DIR;
-  return "studies";
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return studies::locate_studies(override_dir, ec ? std::filesystem::path() : exe.parent_path(),
+                                 COMANIP_STUDIES_INSTALL_REL, COMANIP_STUDIES_SOURCE_DIR);
 }
 
 }  // namespace comanip::cli

@@ -11,6 +11,7 @@
 #include <memory>
 #include <sstream>
 
+#include "comanip/analysis/progress.hpp"
 #include "comanip/analysis/tune.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/version.hpp"
@@ -32,75 +33,6 @@ struct TuneOptions {
 std::string sibling(const std::string& out, const std::string& suffix) {
   std::filesystem::path p(out);
   return (p.parent_path() / (p.stem().string() + suffix)).string();
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> v;
-  std::stringstream ss(s);
-  for (std::string part; std::getline(ss, part, sep);) v.push_back(part);
-  return v;
-}
-
-double number(const std::string& field, const std::string& text, const std::string& whole) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size())
-    throw std::invalid_argument(fmt::format("{}: '{}' is not a number (in '{}')", field, text, whole));
-  return v;
-}
-
-std::vector<double> number_list(const std::string& field, const std::string& s) {
-  std::vector<double> v;
-  for (const auto& part : split(s, ',')) v.push_back(number(field, part, s));
-  if (v.empty()) throw std::invalid_argument(fmt::format("{} must be a comma-separated list of numbers, got '{}'", field, s));
-  return v;
-}
-
-/// "k_delta=1:1000" -> (gain, lo, hi[, n]); pieces = 2 for bounds, 3 for grids.
-std::pair<Gain, std::vector<double>> gain_assignment(const std::string& field, const std::string& s, std::size_t pieces) {
-  const auto eq = s.find('=');
-  const std::string form = pieces == 2 ? "GAIN=LO:HI" : "GAIN=LO:HI:N";
-  if (eq == std::string::npos) throw std::invalid_argument(fmt::format("{} must be {}, got '{}'", field, form, s));
-  const Gain g = gain_from_string(s.substr(0, eq));
-  const auto parts = split(s.substr(eq + 1), ':');
-  if (parts.size() != pieces) throw std::invalid_argument(fmt::format("{} must be {}, got '{}'", field, form, s));
-  std::vector<double> v;
-  for (const auto& p : parts) v.push_back(number(field, p, s));
-  return {g, v};
-}
-
-/// The grid of --grid GAIN=LO:HI:N options: log-spaced, Cartesian product, first option slowest.
-std::vector<GainValues> build_grid(const std::vector<std::string>& grid, const GainValues& base, bool tie) {
-  std::vector<GainValues> points{base};
-  for (const auto& s : grid) {
-    const auto [g, v] = gain_assignment("--grid", s, 3);
-    const double lo = v[0], hi = v[1], nd = v[2];
-    const char* name = to_string(g);
-    if (!(lo > 0) || !(hi > 0) || !std::isfinite(lo) || !std::isfinite(hi))
-      throw std::invalid_argument(fmt::format("--grid {}: bounds must be finite and > 0, got {}:{}", name, lo, hi));
-    if (lo > hi) throw std::invalid_argument(fmt::format("--grid {}: lower bound {} is above upper bound {}", name, lo, hi));
-    if (!(nd >= 1) || nd > 100000 || nd != std::floor(nd))
-      throw std::invalid_argument(fmt::format("--grid {}: N must be an integer in 1..100000, got {}", name, nd));
-    const long n = static_cast<long>(nd);
-    if (n == 1 && lo != hi) throw std::invalid_argument(fmt::format("--grid {}: N = 1 needs LO = HI", name));
-    std::vector<GainValues> next;
-    for (const auto& p : points)
-      for (long k = 0; k < n; ++k) {
-        GainValues q = p;
-        const double e = n == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(n - 1);
-        q[static_cast<int>(g)] = k == n - 1 ? hi : std::pow(10.0, std::log10(lo) + e * (std::log10(hi) - std::log10(lo)));
-        if (tie && g == Gain::k_eps1) q[1] = q[0];
-        next.push_back(q);
-      }
-    points = std::move(next);
-    if (points.size() > 1000000) throw std::invalid_argument("--grid: more than 1000000 points");
-  }
-  return points;
 }
 
 std::string join(const std::vector<double>& v) {
@@ -187,8 +119,10 @@ std::string fmt_s(double v) { return std::isfinite(v) ? fmt::format("{:.2f} s", 
 int run_tune_cmd(TuneOptions o) {
   const Config c = o.config.build();
   TuneSpec& s = o.spec;
-  s.free.fill(false);
-  for (const auto& name : split(o.free, ',')) s.free[static_cast<int>(gain_from_string(name))] = true;
+  std::vector<std::string> free;
+  std::stringstream names(o.free);
+  for (std::string name; std::getline(names, name, ',');) free.push_back(name);
+  s.free = free_gains(free);
   for (const auto& b : o.bounds) {
     const auto [g, v] = gain_assignment("--bound", b, 2);
     s.bounds[static_cast<int>(g)] = {v[0], v[1]};
@@ -197,43 +131,23 @@ int run_tune_cmd(TuneOptions o) {
   if (!o.robust_ratio.empty()) s.robust_ratio = number_list("--robust-ratio", o.robust_ratio);
   s.certified = !o.no_certified;
   s.play = !o.no_play;
-  s.validate();
+  s.validate(c.params);
   const bool sweep = !o.grid.empty();
-  const std::vector<GainValues> points = sweep ? build_grid(o.grid, gains_of(c.params), s.tie_k_eps) : std::vector<GainValues>{};
-  if (s.free[4] && c.params.motion.phi_dot.kind != Signal::Kind::sinusoid)
-    throw std::invalid_argument("--free excitation needs a sinusoidal motion.phi_dot");
+  const std::vector<GainValues> points = sweep ? tune_grid(o.grid, gains_of(c.params), s.tie_k_eps) : std::vector<GainValues>{};
   const std::string best_path = sibling(o.out, "-best.csv"), pareto_path = sibling(o.out, "-pareto.csv");
   AtomicFile eval_file(o.out), best_file(best_path), pareto_file(pareto_path);  // fail before any work
 
+  // SIGINT, SIGTERM, SIGHUP: AtomicFile's handler removes the three temporaries and the process
+  // dies of the signal (roa's rule), so the search needs no cancellation callback here.
   const auto t0 = std::chrono::steady_clock::now();
-  auto last = t0;
+  ProgressClock clock;
   const TuneProgress progress = [&](long done, long budget, double best) {
-    const auto now = std::chrono::steady_clock::now();
-    if (o.quiet || (std::chrono::duration<double>(now - last).count() < 2.0 && done < budget)) return;
-    last = now;
-    fmt::print(stderr, "comanip tune: {}/{} evaluations, best feasible J {}, {:.1f} s elapsed\n", done, budget,
-               std::isfinite(best) ? fmt::format("{:.4g} s", best) : std::string("none yet"),
-               std::chrono::duration<double>(now - t0).count());
+    if (!o.quiet && clock.due(done >= budget))
+      fmt::print(stderr, "{}", tune_progress_line(done, budget, best, clock.elapsed()));
   };
-  TuneResult res;
-  if (sweep) {
-    if (!o.quiet) fmt::print(stderr, "comanip tune: sweep of {} gain points\n", points.size());
-    res.evals = evaluate_all(c.params, c.initial, c.integrator, s, points);
-    for (const auto& e : res.evals)
-      if (e.feasible && (!res.found_feasible || e.m.objective < res.best.m.objective)) {
-        res.best = e;
-        res.found_feasible = true;
-      }
-    if (!res.found_feasible)
-      for (const auto& e : res.evals)
-        if (&e == &res.evals.front() || e.merit < res.best.merit) res.best = e;
-    res.stop_reasons = {"sweep"};
-  } else {
-    if (!o.quiet)
-      fmt::print(stderr, "comanip tune: {} ({} start(s)), budget {} evaluations, {} free gain(s)\n", s.algorithm,
-                 s.starts, s.max_evals, s.n_free());
-    res = tune(c.params, c.initial, c.integrator, s, progress);
-  }
+  if (!o.quiet) fmt::print(stderr, "{}", tune_start_line(s, points.size()));
+  const TuneResult res = sweep ? tune_sweep(c.params, c.initial, c.integrator, s, points)
+                               : tune(c.params, c.initial, c.integrator, s, progress);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   Metadata meta = header(c, s, o, sweep ? "sweep" : "search");

@@ -25,3 +25,9 @@ set_target_properties(comanip_python PROPERTIES OUTPUT_NAME comanip
                                                 LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(comanip_python PRIVATE comanip::comanip OpenMP::OpenMP_CXX comanip_warnings)
 install(TARGETS comanip_python LIBRARY DESTINATION ${COMANIP_PYTHON_INSTALL_DIR})
+# Where reproduce() finds the studies (python/comanip_module.cpp): installed, relative to the
+# module's directory; else this source tree.
+file(RELATIVE_PATH python_studies_rel ${CMAKE_INSTALL_PREFIX}/${COMANIP_PYTHON_INSTALL_DIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/comanip/studies)
+target_compile_definitions(comanip_python PRIVATE COMANIP_PYTHON_STUDIES_REL="${python_studies_rel}"
+                                                  COMANIP_STUDIES_SOURCE_DIR="${PROJECT_SOURCE_DIR}/studies")

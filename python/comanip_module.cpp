@@ -4,18 +4,24 @@
 //   simulate(...)  -> Simulation     one run; a C-contiguous array per column
 //   roa(...)       -> dict           region-of-attraction sweep: structured rows, summary, c*
 //   forcemap(...)  -> dict           f, df1, df2 on the grid, zero sets, gain split, special cases
-//   tune(...)      -> dict           NLopt gain search: evaluations, best, Pareto front
+//   tune(...)      -> dict           NLopt gain search or grid sweep: evaluations, best, Pareto front
+//   reproduce(...) -> dict           the studies of `comanip reproduce`: files under out=, the sections
 // Configuration keys are exactly `--set`'s and the TOML files'; values go
 // through the same parser (numbers as Python's shortest repr). Bad input raises
 // ValueError with the CLI's one-line message; numerical failures are statuses.
-// Every run releases the GIL; roa and tune re-acquire it between pieces of
-// work to check for signals (KeyboardInterrupt on Ctrl-C). Nothing is written
-// to disk.
+// Every run releases the GIL; roa, tune and reproduce re-acquire it between
+// pieces of work to check for signals (KeyboardInterrupt on Ctrl-C: tune stops
+// NLopt through the library's Cancel). Only reproduce writes files (under out=,
+// each renamed into place when complete, report.md last).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <dlfcn.h>
+
 #include <algorithm>
+#include <filesystem>
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <map>
@@ -26,6 +32,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "comanip/analysis/forcemap.hpp"
@@ -38,7 +45,18 @@
 #include "comanip/io/scenarios.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/simulate.hpp"
+#include "comanip/studies/reproduce.hpp"
+#include "comanip/studies/study.hpp"
 #include "comanip/version.hpp"
+
+// Set by python/CMakeLists.txt: the studies of an installed module, relative to its directory,
+// and the source tree's.
+#ifndef COMANIP_PYTHON_STUDIES_REL
+#define COMANIP_PYTHON_STUDIES_REL ""
+#endif
+#ifndef COMANIP_STUDIES_SOURCE_DIR
+#define COMANIP_STUDIES_SOURCE_DIR "studies"
+#endif
 
 namespace py = pybind11;
 using namespace comanip;
@@ -119,6 +137,49 @@ py::dict metadata_dict(const Metadata& m) {
 void check_signals() {
   if (PyErr_CheckSignals() != 0) throw py::error_already_set();
 }
+
+/// Ctrl-C as the library's Cancel (analysis/progress.hpp): the thread that called into the module
+/// takes the GIL and lets Python run its signal handlers (which raise KeyboardInterrupt); the
+/// library's other threads only read the flag. Python runs signal handlers on its main thread
+/// only, so a run started from another Python thread is not interrupted.
+class Interruption {
+ public:
+  Cancel cancel() {
+    return [this] { return poll(); };
+  }
+  /// In the handler of the library's Cancelled, with the GIL: the pending KeyboardInterrupt.
+  [[noreturn]] static void raise() {
+    if (!PyErr_Occurred()) PyErr_SetNone(PyExc_KeyboardInterrupt);  // a plot script ended by SIGINT
+    throw py::error_already_set();
+  }
+
+ private:
+  bool poll() {
+    if (stop_.load()) return true;
+    if (std::this_thread::get_id() != caller_) return false;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) stop_.store(true);  // the exception stays set for raise()
+    return stop_.load();
+  }
+  std::thread::id caller_ = std::this_thread::get_id();
+  std::atomic<bool> stop_{false};
+};
+
+/// This Python thread's OpenMP team size for one run (threads=), restored afterwards.
+class TeamSize {
+ public:
+  explicit TeamSize(const std::optional<int>& threads) {
+    if (!threads) return;
+    if (*threads < 1) throw std::invalid_argument(fmt::format("threads must be >= 1, got {}", *threads));
+    omp_set_num_threads(*threads);  // before the run sizes its workers
+  }
+  ~TeamSize() { omp_set_num_threads(saved_); }
+  TeamSize(const TeamSize&) = delete;
+  TeamSize& operator=(const TeamSize&) = delete;
+
+ private:
+  int saved_ = omp_get_max_threads();
+};
 
 // ---------------------------------------------------------------- simulate
 
@@ -238,14 +299,7 @@ py::dict run_roa(const std::string& scenario, const py::object& config, const py
   spec.ideal_sensing = ideal_sensing;
   spec.lanes = lanes;
   spec.backend = c.backend;
-  struct TeamSize {  // this Python thread's OpenMP team size for the sweep, restored afterwards
-    int saved = omp_get_max_threads();
-    ~TeamSize() { omp_set_num_threads(saved); }
-  } team;
-  if (threads) {
-    if (*threads < 1) throw std::invalid_argument(fmt::format("threads must be >= 1, got {}", *threads));
-    omp_set_num_threads(*threads);  // before the sweep sizes its workers
-  }
+  const TeamSize team(threads);
   std::optional<RoaSweep> sweep;
   {
     py::gil_scoped_release nogil;
@@ -486,14 +540,47 @@ py::dict evaluations(const std::vector<TuneEval>& evals) {
   return d;
 }
 
+py::dict margin_dict(const GainMargin& gm) {
+  py::dict d;
+  d["margin"] = gm.margin;
+  d["t2"] = gm.t2;
+  d["t2_worst"] = gm.t2_worst;
+  d["objective_worst"] = gm.objective_worst;
+  d["worst"] = gains_dict(gm.worst);
+  d["sensitivity"] = py::make_tuple(gm.sensitivity[0], gm.sensitivity[1], gm.sensitivity[2]);
+  d["points"] = gm.points;
+  d["failed"] = gm.failed;
+  return d;
+}
+
+/// grid=["k_eps1=1.4:1.7:13", ...] as --grid, or {"k_eps1": (1.4, 1.7, 13), ...} (first key slowest).
+std::vector<std::string> grid_texts(const py::object& grid) {
+  std::vector<std::string> out;
+  if (grid.is_none()) return out;
+  if (py::isinstance<py::dict>(grid)) {
+    for (const auto& [k, v] : grid.cast<py::dict>()) {
+      const auto t = v.cast<py::tuple>();
+      if (t.size() != 3) throw py::type_error(fmt::format("grid['{}'] must be (lo, hi, n)", std::string(py::str(k))));
+      out.push_back(fmt::format("{}={}:{}:{}", std::string(py::str(k)), std::string(py::repr(py::float_(t[0]))),
+                                std::string(py::repr(py::float_(t[1]))), std::string(py::str(t[2]))));
+    }
+    return out;
+  }
+  if (py::isinstance<py::str>(grid)) return {grid.cast<std::string>()};
+  return grid.cast<std::vector<std::string>>();
+}
+
 py::dict run_tune(const std::string& scenario, const py::object& config, const py::object& set,
                   const std::string& algorithm, const std::string& local, long max_evals, std::uint64_t seed,
                   long starts, const std::vector<std::string>& free, bool tie_k_eps,
-                  const std::map<std::string, std::pair<double, double>>& bounds, double max_df, double max_speed,
-                  double tol, const std::vector<double>& robust_d, const std::vector<double>& robust_ratio,
-                  bool certified, bool validate, bool progress) {
+                  const std::map<std::string, std::pair<double, double>>& bounds, const py::object& grid, double max_df,
+                  double max_speed, double tol, const std::vector<double>& robust_d,
+                  const std::vector<double>& robust_ratio, const std::string& objective, int realisations,
+                  std::uint64_t noise_seed, double quantile, bool play, double noise_sigma, double margin,
+                  double margin_eval, int margin_points, double sensitivity_step, bool certified, bool validate,
+                  std::optional<int> threads, bool progress) {
   const Config c = build_config(scenario, config, set);
-  TuneSpec s;  // as run_tune_cmd in analysis/tune.cpp
+  TuneSpec s;  // the options of `comanip tune` (analysis/tune.cpp), same names
   s.algorithm = algorithm;
   s.local = local;
   s.max_evals = max_evals;
@@ -503,31 +590,46 @@ py::dict run_tune(const std::string& scenario, const py::object& config, const p
   s.max_df = max_df;
   s.max_speed = max_speed;
   s.tol = tol;
-  s.free.fill(false);
-  for (const auto& name : free) s.free[static_cast<int>(gain_from_string(name))] = true;
+  s.free = free_gains(free);
   for (const auto& [name, b] : bounds) s.bounds[static_cast<int>(gain_from_string(name))] = {b.first, b.second};
   s.robust_d = robust_d;
   s.robust_ratio = robust_ratio;
+  s.objective = objective;
+  s.realisations = realisations;
+  s.noise_seed = noise_seed;
+  s.quantile = quantile;
+  s.play = play;
+  s.noise_sigma = noise_sigma;
+  s.margin = margin;
+  s.margin_eval = margin_eval;
+  s.margin_points = margin_points;
+  s.sensitivity_step = sensitivity_step;
   s.certified = certified;
-  s.validate();
-  if (s.free[4] && c.params.motion.phi_dot.kind != Signal::Kind::sinusoid)
-    throw std::invalid_argument("--free excitation needs a sinusoidal motion.phi_dot");
-  if (progress)
-    fmt::print(stderr, "comanip tune: {} ({} start(s)), budget {} evaluations, {} free gain(s)\n", s.algorithm,
-               s.starts, s.max_evals, s.n_free());
-  // The progress callback runs on the library's threads: it prints without the
-  // GIL; Ctrl-C is seen when the search returns (TuneProgress cannot stop it).
+  s.validate(c.params);
+  const std::vector<std::string> grid_options = grid_texts(grid);
+  const bool sweep = !grid_options.empty();
+  const std::vector<GainValues> points = sweep ? tune_grid(grid_options, gains_of(c.params), s.tie_k_eps)
+                                               : std::vector<GainValues>{};
+  const TeamSize team(threads);
+  if (progress) fmt::print(stderr, "{}", tune_start_line(s, sweep ? points.size() : 0));
+  // The progress callback runs on the library's threads: it prints without the GIL.
   ProgressClock clock;
   const TuneProgress report = [&](long done, long budget, double best) {
-    if (!progress || !clock.due(done >= budget)) return;
-    fmt::print(stderr, "comanip tune: {}/{} evaluations, best feasible J {}, {:.1f} s elapsed\n", done, budget,
-               std::isfinite(best) ? fmt::format("{:.4g} s", best) : std::string("none yet"), clock.elapsed());
+    if (progress && clock.due(done >= budget))
+      fmt::print(stderr, "{}", tune_progress_line(done, budget, best, clock.elapsed()));
   };
+  Interruption ctrl_c;
   TuneResult res;
   std::vector<TuneCheck> checks;
-  {
+  std::optional<GainMargin> gm;
+  try {
     py::gil_scoped_release nogil;
-    res = tune(c.params, c.initial, c.integrator, s, report);
+    res = sweep ? tune_sweep(c.params, c.initial, c.integrator, s, points, ctrl_c.cancel())
+                : tune(c.params, c.initial, c.integrator, s, report, ctrl_c.cancel());
+    if (!res.evals.empty() && s.margin_eval > 0)
+      gm = gain_margin(c.params, c.initial, c.integrator, s, res.best.gains, ctrl_c.cancel());
+  } catch (const Cancelled&) {
+    Interruption::raise();
   }
   check_signals();
   if (validate && !res.evals.empty()) {
@@ -544,8 +646,10 @@ py::dict run_tune(const std::string& scenario, const py::object& config, const p
   best["merit"] = res.best.merit;
   best["feasible"] = res.best.feasible;
   out["best"] = res.evals.empty() ? py::object(py::none()) : py::object(best);
+  out["margin"] = gm ? py::object(margin_dict(*gm)) : py::object(py::none());
   out["found_feasible"] = res.found_feasible;
   out["stop_reasons"] = res.stop_reasons;
+  out["mode"] = sweep ? "sweep" : "search";
   std::vector<std::int64_t> front;
   for (std::size_t i : pareto_front(res.evals)) front.push_back(static_cast<std::int64_t>(i));
   out["pareto"] = take(std::move(front));
@@ -562,6 +666,71 @@ py::dict run_tune(const std::string& scenario, const py::object& config, const p
   out["validation"] = v;
   out["config_gains"] = gains_dict(gains_of(c.params));
   return out;
+}
+
+// ---------------------------------------------------------------- reproduce
+
+/// The directory of this module's shared object (an installed module finds the studies from it).
+std::filesystem::path module_dir() {
+  static const int anchor = 0;
+  Dl_info info{};
+  if (dladdr(&anchor, &info) == 0 || !info.dli_fname) return {};
+  std::error_code ec;
+  const auto p = std::filesystem::weakly_canonical(info.dli_fname, ec);
+  return ec ? std::filesystem::path() : p.parent_path();
+}
+
+py::object run_reproduce(const py::object& out, const std::vector<std::string>& only, const py::object& studies_dir,
+                         const std::string& python, const py::object& write_references, bool no_plots, bool list,
+                         std::optional<int> threads, bool progress) {
+  studies::ReproduceSpec spec;
+  spec.out = path_of(out);
+  spec.only = only;
+  spec.studies = studies::locate_studies(path_of(studies_dir), module_dir(), COMANIP_PYTHON_STUDIES_REL,
+                                         COMANIP_STUDIES_SOURCE_DIR)
+                     .string();
+  spec.python = python;
+  spec.references = path_of(write_references);
+  spec.no_plots = no_plots;
+  if (list) {
+    py::list l;
+    for (const auto& f : studies::reproduce_files(spec.studies, spec.only)) {
+      py::dict d;
+      d["name"] = std::filesystem::path(f).stem().string();
+      d["title"] = studies::load_study(f).title;
+      l.append(d);
+    }
+    return l;
+  }
+  const TeamSize team(threads);
+  Interruption ctrl_c;
+  studies::ReproduceResult res;
+  try {
+    py::gil_scoped_release nogil;
+    res = studies::reproduce(spec, [&](const std::string& line) { if (progress) fmt::print(stderr, "{}", line); },
+                             ctrl_c.cancel());
+  } catch (const Cancelled&) {
+    Interruption::raise();
+  }
+  py::dict d;
+  py::list sections;
+  for (const auto& sec : res.sections) {
+    py::dict e;
+    e["name"] = sec.name;
+    e["title"] = sec.title;
+    e["failed"] = sec.failed;
+    e["why"] = sec.why;
+    e["png"] = sec.png.empty() ? py::object(py::none()) : py::object(py::str(sec.png));
+    e["body"] = sec.body;
+    sections.append(e);
+  }
+  d["sections"] = sections;
+  d["failures"] = res.failures;
+  d["seconds"] = res.seconds;
+  d["report"] = res.report;
+  d["studies"] = spec.studies;
+  d["out"] = spec.out;
+  return d;
 }
 
 }  // namespace
@@ -648,10 +817,25 @@ PYBIND11_MODULE(comanip, m) {
         py::arg("algorithm") = "bobyqa", py::arg("local") = "bobyqa", py::arg("max_evals") = 200,
         py::arg("seed") = 1, py::arg("starts") = 1,
         py::arg("free") = std::vector<std::string>{"k_eps1", "k_eps2", "k_delta"}, py::arg("tie_k_eps") = false,
-        py::arg("bounds") = std::map<std::string, std::pair<double, double>>{}, py::arg("max_df") = 5.0,
-        py::arg("max_speed") = 0.05, py::arg("tol") = 0.02, py::arg("robust_d") = std::vector<double>{},
-        py::arg("robust_ratio") = std::vector<double>{}, py::arg("certified") = true, py::arg("validate") = true,
+        py::arg("bounds") = std::map<std::string, std::pair<double, double>>{}, py::arg("grid") = py::none(),
+        py::arg("max_df") = 5.0, py::arg("max_speed") = 0.05, py::arg("tol") = 0.02,
+        py::arg("robust_d") = std::vector<double>{}, py::arg("robust_ratio") = std::vector<double>{},
+        py::arg("objective") = "continuous", py::arg("realisations") = 4, py::arg("noise_seed") = 1,
+        py::arg("quantile") = 1.0, py::arg("play") = true, py::arg("noise_sigma") = 0.05, py::arg("margin") = 0.0,
+        py::arg("margin_eval") = 0.1, py::arg("margin_points") = 3, py::arg("sensitivity_step") = 0.01,
+        py::arg("certified") = true, py::arg("validate") = true, py::arg("threads") = py::none(),
         py::arg("progress") = false,
-        "`comanip tune` (search mode): NLopt search of the adaptive law's gains. Returns {'evaluations': "
-        "{column: array}, 'best': {...}, 'pareto': indices, 'validation': [...], 'stop_reasons': [...]}.");
+        "`comanip tune`: NLopt search of the adaptive law's gains, or with grid= (--grid: ['k_eps1=LO:HI:N', ...] or "
+        "{'k_eps1': (lo, hi, n)}) a log-spaced sweep. Returns {'evaluations': {column: array}, 'best': {...}, "
+        "'margin': gain margin of the best gains (margin_eval > 0) or None, 'pareto': indices, 'validation': [...], "
+        "'stop_reasons': [...], 'mode': 'search' | 'sweep'}. Ctrl-C stops NLopt and raises KeyboardInterrupt.");
+
+  m.def("reproduce", &run_reproduce, py::arg("out") = py::none(), py::arg("only") = std::vector<std::string>{},
+        py::arg("studies") = py::none(), py::arg("python") = "/usr/bin/python3",
+        py::arg("write_references") = py::none(), py::arg("no_plots") = false, py::arg("list") = false,
+        py::arg("threads") = py::none(), py::arg("progress") = false,
+        "`comanip reproduce`: every study (or only=[names]) written under out= as <study>/<run>.csv, metrics.csv, "
+        "the plot and report.md (last). Returns {'sections': [...], 'failures', 'seconds', 'report', ...}; "
+        "list=True returns [{'name', 'title'}] instead. Ctrl-C raises KeyboardInterrupt: the finished studies' "
+        "files stay complete, no temporary file and no report.md.");
 }

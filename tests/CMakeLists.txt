@@ -48,7 +48,7 @@ if(COMANIP_PYTHON)
     endif()
   endif()
   if(python_tests)
-    foreach(name simulate errors roa tune_forcemap)
+    foreach(name simulate errors roa tune_forcemap interrupt reproduce)
       add_test(NAME Python.${name}
                COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                        ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${name}.py)

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <map>
 #include <thread>
 
@@ -270,6 +271,31 @@ TEST_P(Interrupted, TuneLeavesNothingUnderTheFinalNamesAndRerunsToTheSameBytes) 
 
 INSTANTIATE_TEST_SUITE_P(Signals, Interrupted, ::testing::Values(SIGINT, SIGTERM, SIGKILL),
                          [](const auto& info) { return std::string(signal_name(info.param)); });
+
+// Ctrl-C mid-search (a global algorithm with a budget of hours) and mid-sweep (--grid):
+// tune dies of SIGINT as roa does, within a second, its temporaries removed and nothing
+// under a final name (the Python module stops NLopt instead: tests/python/test_interrupt.py).
+TEST_F(Cli, TuneSigintMidSearchAndMidSweepDiesWithinASecondLeavingNothing) {
+  const std::vector<std::vector<std::string>> runs{
+      {"tune", "--algorithm", "crs2", "--max-evals", "1000000", "--no-certified", "--out", "T.csv"},
+      {"tune", "--grid", "k_eps1=0.5:2:100", "--grid", "k_delta=1:1000:100", "--no-certified", "--out", "T.csv"}};
+  for (const auto& args : runs) {
+    Child c(dir, args);
+    const bool started = poll_until([&] { return slurp(c.err).find("comanip tune: ") != std::string::npos || !c.alive(); });
+    ASSERT_TRUE(started);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    ASSERT_TRUE(c.alive()) << slurp(c.err);
+    const auto sent = std::chrono::steady_clock::now();
+    ::kill(c.pid, SIGINT);
+    const int w = c.wait();
+    const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
+    ASSERT_TRUE(WIFSIGNALED(w)) << args[1] << ": exit status " << WEXITSTATUS(w);
+    EXPECT_EQ(WTERMSIG(w), SIGINT);
+    EXPECT_LT(latency, 1.0) << args[1];
+    EXPECT_EQ(listing(), std::vector<std::string>{}) << args[1];
+    std::printf("%s: died of SIGINT %.3f s after it was sent\n", args[1].c_str(), latency);
+  }
+}
 
 // --- numerical faults: exit status 1, stderr and the CSV's status lines say which ---
 

@@ -1,6 +1,7 @@
 #include "comanip/analysis/progress.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
 
 namespace comanip {
@@ -24,6 +25,11 @@ std::string roa_progress_line(long done, long first, long total, double elapsed)
   return fmt::format("comanip roa: {}/{} ({:.1f} %), {:.0f} trajectories/s, ETA {:.0f} s\n", done, total,
                      100.0 * static_cast<double>(done) / static_cast<double>(total), rate,
                      static_cast<double>(total - done) / std::max(rate, 1e-9));
+}
+
+std::string tune_progress_line(long done, long budget, double best, double elapsed) {
+  return fmt::format("comanip tune: {}/{} evaluations, best feasible J {}, {:.1f} s elapsed\n", done, budget,
+                     std::isfinite(best) ? fmt::format("{:.4g} s", best) : std::string("none yet"), elapsed);
 }
 
 }  // namespace comanip

@@ -1,6 +1,7 @@
 #include "comanip/analysis/tune.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -8,6 +9,7 @@
 #include <omp.h>
 #include <mutex>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 #include "comanip/analysis/roa.hpp"
@@ -160,6 +162,95 @@ void TuneSpec::validate() const {
     throw std::invalid_argument(fmt::format("tune.noise_sigma must be finite and >= 0, got {}", noise_sigma));
   for (double d : robust_d) positive("tune.robust_d", d);
   for (double r : robust_ratio) positive("tune.robust_ratio", r);
+}
+
+void TuneSpec::validate(const ModelParams& base) const {
+  validate();
+  if (free[static_cast<int>(Gain::excitation)] && base.motion.phi_dot.kind != Signal::Kind::sinusoid)
+    throw std::invalid_argument("tune.free: excitation needs a sinusoidal motion.phi_dot");
+}
+
+std::array<bool, n_gains> free_gains(const std::vector<std::string>& names) {
+  std::array<bool, n_gains> f{};
+  for (const auto& name : names) f[static_cast<int>(gain_from_string(name))] = true;
+  return f;
+}
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> v;
+  std::stringstream ss(s);
+  for (std::string part; std::getline(ss, part, sep);) v.push_back(part);
+  return v;
+}
+
+double number(const std::string& field, const std::string& text, const std::string& whole) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size())
+    throw std::invalid_argument(fmt::format("{}: '{}' is not a number (in '{}')", field, text, whole));
+  return v;
+}
+
+}  // namespace
+
+std::vector<double> number_list(const std::string& field, const std::string& s) {
+  std::vector<double> v;
+  for (const auto& part : split(s, ',')) v.push_back(number(field, part, s));
+  if (v.empty()) throw std::invalid_argument(fmt::format("{} must be a comma-separated list of numbers, got '{}'", field, s));
+  return v;
+}
+
+std::pair<Gain, std::vector<double>> gain_assignment(const std::string& field, const std::string& s, std::size_t pieces) {
+  const auto eq = s.find('=');
+  const std::string form = pieces == 2 ? "GAIN=LO:HI" : "GAIN=LO:HI:N";
+  if (eq == std::string::npos) throw std::invalid_argument(fmt::format("{} must be {}, got '{}'", field, form, s));
+  const Gain g = gain_from_string(s.substr(0, eq));
+  const auto parts = split(s.substr(eq + 1), ':');
+  if (parts.size() != pieces) throw std::invalid_argument(fmt::format("{} must be {}, got '{}'", field, form, s));
+  std::vector<double> v;
+  for (const auto& p : parts) v.push_back(number(field, p, s));
+  return {g, v};
+}
+
+std::vector<GainValues> tune_grid(const std::vector<std::string>& grid, const GainValues& base, bool tie) {
+  std::vector<GainValues> points{base};
+  for (const auto& s : grid) {
+    const auto [g, v] = gain_assignment("--grid", s, 3);
+    const double lo = v[0], hi = v[1], nd = v[2];
+    const char* name = to_string(g);
+    if (!(lo > 0) || !(hi > 0) || !std::isfinite(lo) || !std::isfinite(hi))
+      throw std::invalid_argument(fmt::format("--grid {}: bounds must be finite and > 0, got {}:{}", name, lo, hi));
+    if (lo > hi) throw std::invalid_argument(fmt::format("--grid {}: lower bound {} is above upper bound {}", name, lo, hi));
+    if (!(nd >= 1) || nd > 100000 || nd != std::floor(nd))
+      throw std::invalid_argument(fmt::format("--grid {}: N must be an integer in 1..100000, got {}", name, nd));
+    const long n = static_cast<long>(nd);
+    if (n == 1 && lo != hi) throw std::invalid_argument(fmt::format("--grid {}: N = 1 needs LO = HI", name));
+    std::vector<GainValues> next;
+    for (const auto& p : points)
+      for (long k = 0; k < n; ++k) {
+        GainValues q = p;
+        const double e = n == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(n - 1);
+        q[static_cast<int>(g)] = k == n - 1 ? hi : std::pow(10.0, std::log10(lo) + e * (std::log10(hi) - std::log10(lo)));
+        if (tie && g == Gain::k_eps1) q[1] = q[0];
+        next.push_back(q);
+      }
+    points = std::move(next);
+    if (points.size() > 1000000) throw std::invalid_argument("--grid: more than 1000000 points");
+  }
+  return points;
+}
+
+std::string tune_start_line(const TuneSpec& s, std::size_t sweep_points) {
+  if (sweep_points > 0) return fmt::format("comanip tune: sweep of {} gain points\n", sweep_points);
+  return fmt::format("comanip tune: {} ({} start(s)), budget {} evaluations, {} free gain(s)\n", s.algorithm, s.starts,
+                     s.max_evals, s.n_free());
 }
 
 double time_within_for_good(const std::vector<double>& t, const std::vector<double>& rel_err, double tol) {
@@ -565,6 +656,8 @@ struct StartContext {
   int slot;
   long budget;  // this start's share of spec.max_evals
   ProgressState* progress;
+  const Cancel* cancel;
+  std::atomic<bool>* stop;  // shared by the starts: a cancellation stops them all
   std::vector<TuneEval> log;
   std::vector<double> last_x;
   TuneMeasures last;
@@ -572,6 +665,10 @@ struct StartContext {
   const TuneMeasures& at(const std::vector<double>& x) {
     if (!log.empty() && x == last_x) return last;  // objective and constraints at the same point: one run
     if (static_cast<long>(log.size()) >= budget) throw nlopt::forced_stop();
+    if (stop->load() || (*cancel && (*cancel)())) {
+      stop->store(true);
+      throw nlopt::forced_stop();  // NLopt's own stop: optimize() returns at once (tune() then throws Cancelled)
+    }
     TuneEval e;
     e.gains = layout->gains(x);
     e.m = evaluator->evaluate(e.gains, parallel_scenarios, slot);
@@ -659,10 +756,8 @@ std::string run_start(StartContext& ctx, const TuneSpec& spec, const std::vector
 }  // namespace
 
 TuneResult tune(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt, const TuneSpec& spec,
-               const TuneProgress& progress) {
-  spec.validate();
-  if (spec.free[4] && base.motion.phi_dot.kind != Signal::Kind::sinusoid)
-    throw std::invalid_argument("tuning the excitation amplitude needs a sinusoidal motion.phi_dot");
+                const TuneProgress& progress, const Cancel& cancel) {
+  spec.validate(base);
   TuneEvaluator evaluator(base, initial, opt, spec);
   Layout layout;
   layout.base = gains_of(base);
@@ -683,8 +778,9 @@ TuneResult tune(const ModelParams& base, const Initial& initial, const Integrato
   ProgressState ps;
   ps.budget = spec.max_evals;
   ps.report = &progress;
-  std::vector<StartContext> ctx(static_cast<std::size_t>(S),
-                                StartContext{&evaluator, &spec, &layout, opt.horizon, S == 1, 0, 0, &ps, {}, {}, {}});
+  std::atomic<bool> stop{false};
+  std::vector<StartContext> ctx(static_cast<std::size_t>(S), StartContext{&evaluator, &spec, &layout, opt.horizon, S == 1, 0,
+                                                                          0, &ps, &cancel, &stop, {}, {}, {}});
   for (long s = 0; s < S; ++s) ctx[static_cast<std::size_t>(s)].budget = spec.max_evals / S + (s < spec.max_evals % S);
   std::vector<std::string> reasons(static_cast<std::size_t>(S));
   if (S == 1) {
@@ -698,6 +794,7 @@ TuneResult tune(const ModelParams& base, const Initial& initial, const Integrato
       reasons[static_cast<std::size_t>(s)] = run_start(c, spec, lo, hi, starts[static_cast<std::size_t>(s)], false);
     }
   }
+  if (stop.load()) throw Cancelled();
   TuneResult res;
   res.stop_reasons = reasons;
   long index = 0;
@@ -719,12 +816,17 @@ TuneResult tune(const ModelParams& base, const Initial& initial, const Integrato
 }
 
 std::vector<TuneEval> evaluate_all(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
-                                   const TuneSpec& spec, const std::vector<GainValues>& points) {
+                                   const TuneSpec& spec, const std::vector<GainValues>& points, const Cancel& cancel) {
   TuneEvaluator evaluator(base, initial, opt, spec);
   std::vector<TuneEval> out(points.size());
   const int threads = evaluator.slots();
+  std::atomic<bool> stop{false};
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (long i = 0; i < static_cast<long>(points.size()); ++i) {
+    if (stop.load() || (cancel && cancel())) {
+      stop.store(true);
+      continue;
+    }
     TuneEval& e = out[static_cast<std::size_t>(i)];
     e.index = i;
     e.gains = points[static_cast<std::size_t>(i)];
@@ -732,11 +834,29 @@ std::vector<TuneEval> evaluate_all(const ModelParams& base, const Initial& initi
     e.merit = merit_of(e.m, spec, opt.horizon);
     e.feasible = is_feasible(e.m);
   }
+  if (stop.load()) throw Cancelled();
   return out;
 }
 
+TuneResult tune_sweep(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
+                      const TuneSpec& spec, const std::vector<GainValues>& points, const Cancel& cancel) {
+  spec.validate(base);
+  TuneResult res;
+  res.evals = evaluate_all(base, initial, opt, spec, points, cancel);
+  for (const auto& e : res.evals)
+    if (e.feasible && (!res.found_feasible || e.m.objective < res.best.m.objective)) {
+      res.best = e;
+      res.found_feasible = true;
+    }
+  if (!res.found_feasible)
+    for (const auto& e : res.evals)
+      if (&e == &res.evals.front() || e.merit < res.best.merit) res.best = e;
+  res.stop_reasons = {"sweep"};
+  return res;
+}
+
 GainMargin gain_margin(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
-                       const TuneSpec& spec0, const GainValues& g) {
+                       const TuneSpec& spec0, const GainValues& g, const Cancel& cancel) {
   TuneSpec spec = spec0;
   spec.margin = 0;  // each point is one nominal tuning measure
   spec.validate();
@@ -750,7 +870,7 @@ GainMargin gain_margin(const ModelParams& base, const Initial& initial, const In
       f[i] = 1.0 + sgn * h;
       pts.push_back(perturbed(g, f));
     }
-  const auto ev = evaluate_all(base, initial, opt, spec, pts);
+  const auto ev = evaluate_all(base, initial, opt, spec, pts, cancel);
   GainMargin r;
   r.margin = spec.margin_eval;
   r.t2 = ev[0].m.t2;

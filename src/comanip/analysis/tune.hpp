@@ -35,8 +35,10 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "comanip/analysis/progress.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/io/config.hpp"
 #include "comanip/model/experiment.hpp"
@@ -92,7 +94,22 @@ struct TuneSpec {
   double sensitivity_step = 0.01;    ///< gain_margin(): relative step h of the central difference
   int n_free() const;
   void validate() const;             ///< throws std::invalid_argument naming the field
+  /// validate(), and that the free gains exist in `base` (excitation: a sinusoidal motion.phi_dot).
+  void validate(const ModelParams& base) const;
 };
+
+/// The `free` flags of a list of gain names ("k_eps1", ...); throws std::invalid_argument for an unknown name.
+std::array<bool, n_gains> free_gains(const std::vector<std::string>& names);
+/// "GAIN=LO:HI" (pieces 2, --bound) or "GAIN=LO:HI:N" (pieces 3, --grid) as (gain, numbers); `field` names the
+/// option in the message of std::invalid_argument.
+std::pair<Gain, std::vector<double>> gain_assignment(const std::string& field, const std::string& text, std::size_t pieces);
+/// "1,2.5,3" as numbers; throws std::invalid_argument naming `field`.
+std::vector<double> number_list(const std::string& field, const std::string& text);
+/// The sweep of `--grid GAIN=LO:HI:N ...`: each axis log-spaced from LO to HI (HI exact), the Cartesian
+/// product with the first axis slowest, the other gains at `base`; with `tie`, k_eps2 follows k_eps1.
+std::vector<GainValues> tune_grid(const std::vector<std::string>& grid, const GainValues& base, bool tie);
+/// The first progress line of a search (sweep_points = 0) or of a sweep of that many points.
+std::string tune_start_line(const TuneSpec& spec, std::size_t sweep_points = 0);
 
 bool native_constraints(const std::string& algorithm);  ///< isres, cobyla
 std::vector<std::string> tune_algorithms();
@@ -167,13 +184,22 @@ struct TuneResult {
 using TuneProgress = std::function<void(long, long, double)>;
 
 /// The search. max_evals is the total budget, split evenly over the starts (run in parallel).
-/// Throws std::invalid_argument for bad specs; never for a failing run.
+/// Throws std::invalid_argument for bad specs; never for a failing run. `cancel` is polled before
+/// every evaluation; when it returns true, every start stops at once (NLopt's forced stop) and
+/// tune() throws Cancelled.
 TuneResult tune(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt, const TuneSpec& spec,
-                const TuneProgress& progress = {});
+                const TuneProgress& progress = {}, const Cancel& cancel = {});
 
-/// Evaluates a list of gain vectors (a sweep) in parallel, in order.
+/// Evaluates a list of gain vectors (a sweep) in parallel, in order; `cancel` is polled before
+/// every point (true: the remaining points are skipped and Cancelled is thrown).
 std::vector<TuneEval> evaluate_all(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
-                                   const TuneSpec& spec, const std::vector<GainValues>& points);
+                                   const TuneSpec& spec, const std::vector<GainValues>& points,
+                                   const Cancel& cancel = {});
+
+/// `comanip tune --grid`: evaluate_all() on the points; best = the lowest J among the feasible points
+/// (else the lowest merit, the first on ties); stop_reasons = {"sweep"}.
+TuneResult tune_sweep(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
+                      const TuneSpec& spec, const std::vector<GainValues>& points, const Cancel& cancel = {});
 
 /// T_2's robustness to gain error at gains g: the tuning measure (spec's objective, scenarios,
 /// realisations; spec.margin ignored) on the margin grid of spec.margin_eval x spec.margin_points
@@ -189,7 +215,7 @@ struct GainMargin {
   long failed = 0;               ///< grid points whose run failed
 };
 GainMargin gain_margin(const ModelParams& base, const Initial& initial, const IntegratorOptions& opt,
-                       const TuneSpec& spec, const GainValues& g);
+                       const TuneSpec& spec, const GainValues& g, const Cancel& cancel = {});
 
 /// Indices of the evaluations on the Pareto front of (T_2, peak |df|) among those
 /// that did not fail and meet the speed and certified constraints, sorted by T_2.

@@ -314,12 +314,12 @@ TuneRun read_tune(const Where& w, const toml::table& t) {
 
 /// A search (or a k_eps sweep): every evaluation as a table; the best gains, their
 /// re-validation and the config's gains' re-validation as metrics.
-Output run_tune(const TuneRun& tr, std::map<std::string, double>& m) {
+Output run_tune(const TuneRun& tr, std::map<std::string, double>& m, const Cancel& cancel) {
   const auto t0 = std::chrono::steady_clock::now();
   const Config& c = tr.config;
   TuneResult res;
   if (tr.sweep_k_eps.empty()) {
-    res = tune(c.params, c.initial, c.integrator, tr.spec);
+    res = tune(c.params, c.initial, c.integrator, tr.spec, {}, cancel);
   } else {
     std::vector<GainValues> pts;
     for (double k : tr.sweep_k_eps) {
@@ -327,7 +327,7 @@ Output run_tune(const TuneRun& tr, std::map<std::string, double>& m) {
       g[0] = g[1] = k;
       pts.push_back(g);
     }
-    res.evals = evaluate_all(c.params, c.initial, c.integrator, tr.spec, pts);
+    res.evals = evaluate_all(c.params, c.initial, c.integrator, tr.spec, pts, cancel);
     for (const auto& e : res.evals)
       if (e.feasible && (!res.found_feasible || e.m.objective < res.best.m.objective)) {
         res.best = e;
@@ -544,14 +544,22 @@ std::map<std::string, double> trajectory_metrics(const Table& t, double d) {
   return m;
 }
 
-StudyResult evaluate(const Study& s) {
+StudyResult evaluate(const Study& s, const Cancel& cancel) {
+  auto poll = [&] {
+    if (cancel && cancel()) throw Cancelled();
+  };
   StudyResult r;
   for (const auto& sw : s.sweeps) {
+    poll();
     r.outputs.push_back(run_sweep(sw));
     r.metrics[sw.name] = sweep_metrics(r.outputs.back().table, sw);
   }
-  for (const auto& tr : s.tunes) r.outputs.push_back(run_tune(tr, r.metrics[tr.name]));
+  for (const auto& tr : s.tunes) {
+    poll();
+    r.outputs.push_back(run_tune(tr, r.metrics[tr.name], cancel));
+  }
   for (const auto& run : s.runs) {
+    poll();
     r.outputs.push_back(run.kind == RunSpec::Kind::experiment ? run_experiment_spec(run) : run_simulation(run));
     Output& o = r.outputs.back();
     o.meta.insert(o.meta.begin() + 2, {"run", run.name});

@@ -101,8 +101,8 @@ struct StudyResult {
   bool failed() const;
 };
 
-/// Runs every run and sweep of the study.
-StudyResult evaluate(const Study& s);
+/// Runs every run and sweep of the study; `cancel` is polled before each of them (true: throws Cancelled).
+StudyResult evaluate(const Study& s, const Cancel& cancel = {});
 
 /// Per-run metrics from a trajectory table (d is the true grasp distance):
 /// t_end, d_hat_end, d_hat_mean_last20, t_2pct (d_hat stays within 2 % of d from then on; NaN: never),
