@@ -54,6 +54,33 @@ struct Scenario {
   double d, d_hat0;
 };
 
+/// The Cartesian product of the axes, the first axis slowest: the margin grid (one axis per
+/// gain) and the robust grid (true d x d_hat(0)).
+std::vector<std::vector<double>> cartesian(const std::vector<std::vector<double>>& axes) {
+  std::vector<std::vector<double>> out{{}};
+  for (const auto& axis : axes) {
+    std::vector<std::vector<double>> next;
+    for (const auto& head : out)
+      for (double v : axis) {
+        next.push_back(head);
+        next.back().push_back(v);
+      }
+    out = std::move(next);
+  }
+  return out;
+}
+
+/// w's peaks, constraints and excursions raised to m's: how every worst case (over realisations,
+/// scenarios, margin points) combines them.
+void raise_peaks(TuneMeasures& w, const TuneMeasures& m) {
+  w.peak_df = std::max(w.peak_df, m.peak_df);
+  w.peak_speed = std::max(w.peak_speed, m.peak_speed);
+  w.excursions = std::max(w.excursions, m.excursions);
+  w.g_force = std::max(w.g_force, m.g_force);
+  w.g_speed = std::max(w.g_speed, m.g_speed);
+  w.g_certified = std::max(w.g_certified, m.g_certified);
+}
+
 }  // namespace
 
 const char* to_string(Gain g) {
@@ -290,9 +317,7 @@ std::vector<std::array<double, 3>> margin_factors(double margin, int points) {
   for (int k = 0; k < points; ++k) axis.push_back(1.0 - margin + 2.0 * margin * k / (points - 1));
   axis.back() = 1.0 + margin;  // exactly the corner
   std::vector<std::array<double, 3>> f;
-  for (double a : axis)
-    for (double b : axis)
-      for (double c : axis) f.push_back({a, b, c});
+  for (const auto& p : cartesian({axis, axis, axis})) f.push_back({p[0], p[1], p[2]});
   return f;
 }
 
@@ -473,12 +498,7 @@ struct TuneEvaluator::Impl {
       obj.push_back(m.objective);
       iae.push_back(m.iae);
       rms.push_back(m.rms_eps);
-      w.peak_df = std::max(w.peak_df, m.peak_df);
-      w.peak_speed = std::max(w.peak_speed, m.peak_speed);
-      w.g_force = std::max(w.g_force, m.g_force);
-      w.g_speed = std::max(w.g_speed, m.g_speed);
-      w.g_certified = std::max(w.g_certified, m.g_certified);
-      w.excursions = std::max(w.excursions, m.excursions);
+      raise_peaks(w, m);
       if (m.failed && (!w.failed || r == 0)) {
         w.failed = true;
         w.status = m.status;
@@ -514,13 +534,9 @@ TuneEvaluator::TuneEvaluator(const ModelParams& base, const Initial& initial, co
   impl_->spec = spec;
   impl_->factors = margin_factors(spec.margin, spec.margin_points);
   const std::vector<double> ds = spec.robust_d.empty() ? std::vector<double>{base.plant.d} : spec.robust_d;
-  for (double d : ds) {
-    if (spec.robust_ratio.empty()) {
-      impl_->scenarios.push_back({d, initial.d_hat});
-    } else {
-      for (double r : spec.robust_ratio) impl_->scenarios.push_back({d, r * d});
-    }
-  }
+  const bool ratios = !spec.robust_ratio.empty();  // else the config's d_hat(0) itself
+  for (const auto& p : cartesian({ds, ratios ? spec.robust_ratio : std::vector<double>{initial.d_hat}}))
+    impl_->scenarios.push_back({p[0], ratios ? p[1] * p[0] : p[1]});
   for (const auto& sc : impl_->scenarios) {
     const auto it = std::find(impl_->distances.begin(), impl_->distances.end(), sc.d);
     impl_->distance_of.push_back(static_cast<std::size_t>(it - impl_->distances.begin()));
@@ -593,12 +609,7 @@ TuneMeasures TuneEvaluator::evaluate(const GainValues& g, bool parallel, int slo
     w.objective = std::max(w.objective, m.objective);
     w.iae = std::max(w.iae, m.iae);
     w.rms_eps = std::max(w.rms_eps, m.rms_eps);
-    w.peak_df = std::max(w.peak_df, m.peak_df);
-    w.peak_speed = std::max(w.peak_speed, m.peak_speed);
-    w.excursions = std::max(w.excursions, m.excursions);
-    w.g_force = std::max(w.g_force, m.g_force);
-    w.g_speed = std::max(w.g_speed, m.g_speed);
-    w.g_certified = std::max(w.g_certified, m.g_certified);
+    raise_peaks(w, m);
     if (m.failed && !w.failed) {
       w.failed = true;
       w.status = m.status;
