@@ -43,5 +43,9 @@ import comanip, sys
 assert comanip.__file__.startswith('$prefix'), comanip.__file__
 r = comanip.simulate(scenario='fig8', integrator='odeint')
 print('install: python module from', comanip.__file__, r.status, len(r.t), 'rows')
+p = comanip.reproduce(out='pyrepro', only=['fig4'], no_plots=True)
+assert p['studies'] == '$prefix/share/comanip/studies' and p['failures'] == 0, p
+print('install: installed module reproduce(only=[\'fig4\']) used', p['studies'])
 "
+test -f pyrepro/report.md && test -f pyrepro/fig4/metrics.csv
 fi
