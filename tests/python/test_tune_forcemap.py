@@ -52,6 +52,4 @@ def test_simulate_list_prints_degrees_as_given(workdir):
     assert rc == 0
     assert "    initial.eps1_deg = 30 deg\n" in out
     assert "    initial.eps2_deg = -15 deg\n" in out
-    # No value given in degrees or decimals comes back with conversion noise. (The N-arm scenarios'
-    # arm[k].r are computed from their geometry, not given: printed as the shortest round-trip.)
-    assert not [line for line in out.splitlines() if "999999" in line and ".r = [" not in line]
+    assert "999999" not in out
