@@ -8,11 +8,13 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <sstream>
 
 #include "comanip/analysis/roa.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/simulate.hpp"
+#include "comanip/verify/prover.hpp"
 #include "comanip/verify/reach.hpp"
 #include "comanip/version.hpp"
 #include "common.hpp"
@@ -22,7 +24,7 @@ namespace {
 
 struct ProveOptions {
   ConfigOptions config;
-  std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", out = "prove.csv", trace;
+  std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", out = "prove.csv", trace, certificate;
   double horizon = 300, h_max = 0.5, max_width = 4, after_touch = 5;
   int order = 8, depth = 6;
   bool ideal_sensing = false;
@@ -57,6 +59,7 @@ int run_prove(const ProveOptions& o) {
   ro.max_depth = o.depth;
   ro.integrator.order = o.order;
   ro.integrator.h_max = o.h_max;
+  ro.record_chain = !o.certificate.empty();
   ro.validate();
   verify::InitialBox root;
   const double deg_to_rad = std::numbers::pi / 180;
@@ -69,6 +72,8 @@ int run_prove(const ProveOptions& o) {
   AtomicFile file(o.out);
   std::unique_ptr<AtomicFile> trace_file;
   if (!o.trace.empty()) trace_file = std::make_unique<AtomicFile>(o.trace);
+  std::unique_ptr<AtomicFile> certificate_file;
+  if (!o.certificate.empty()) certificate_file = std::make_unique<AtomicFile>(o.certificate);
 
   // the proven level over the motion's whole range (a full period of a sinusoid)
   double horizon_c = c.integrator.horizon;
@@ -135,8 +140,16 @@ int run_prove(const ProveOptions& o) {
     steps += b.outcome.steps;
   }
   file.write(text);
+  if (certificate_file) {
+    if (!cert.proof) throw std::invalid_argument(fmt::format("no c_lo certificate to embed: {}", cert.method));
+    std::ostringstream level, body;
+    verify::write_certificate(*cert.proof, level);
+    verify::write_reach_certificate({&problem, ro, root, cert.level, level.str()}, leaves, body);
+    certificate_file->write(body.str());
+  }
   file.commit();
   if (trace_file) trace_file->commit();
+  if (certificate_file) certificate_file->commit();
   const double total = root.volume();
   auto frac = [&](int k) { return total > 0 ? vol[k] / total : (count[k] > 0 ? 1.0 : 0.0); };
   fmt::print("c_lo {:.9g}\nleaves {}\nconverges {} boxes, volume fraction {:.6g}\nfails {} boxes, volume fraction {:.6g}\n"
@@ -166,6 +179,8 @@ std::function<int()> add_prove(CLI::App& app) {
   sub->add_flag("--ideal-sensing", o->ideal_sensing, "the arms know eps exactly: f = 0 is no singular set");
   sub->add_option("--trace", o->trace, "also write the root box's enclosure at every step to this CSV");
   sub->add_option("--out", o->out, "output CSV of the leaf boxes")->capture_default_str();
+  sub->add_option("--certificate", o->certificate,
+                  "also write a certificate of the proven boxes' enclosure chains, for comanip check");
   return [o] { return run_prove(*o); };
 }
 

@@ -112,6 +112,12 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
   }
 
   LohnerSet<3> set = LohnerSet<3>::box(x0);
+  if (o.record_chain) out.start = set;
+  auto proven = [&](BoxFate fate, const char* reason) {
+    out.fate = fate;
+    out.reason = reason;
+    return out;
+  };
   double t = 0, h = o.integrator.h_max;
   double touched_at = -1;
   std::string touched;
@@ -132,6 +138,7 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
     out.t = t;
     out.width_end = max_width(step.end);
     if (trace) trace(step);
+    if (o.record_chain) out.chain.push_back(step);
     // the enclosure over the step against the singular sets
     if (touched_at < 0) {
       const Interval T(step.t0, step.t1);
@@ -141,32 +148,21 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
         touched = "the enclosure meets f = 0";
       if (!touched.empty()) touched_at = t;
     }
-    if (touched_at < 0 && in_certified(step.end)) {
-      out.fate = BoxFate::converges;
-      out.reason = "certified set";
-      return out;
-    }
-    if (beyond_boundary(step.end)) {
-      out.fate = BoxFate::fails;
-      out.reason = "crossed |eps_i| = pi/2";
-      return out;
-    }
-    if (sensing && sign(problem.force(step.end, Interval(t))) == -f_sign0) {
-      out.fate = BoxFate::fails;
-      out.reason = "crossed f = 0";
-      return out;
-    }
+    if (touched_at < 0 && in_certified(step.end)) return proven(BoxFate::converges, "certified set");
+    if (beyond_boundary(step.end)) return proven(BoxFate::fails, "crossed |eps_i| = pi/2");
+    if (sensing && sign(problem.force(step.end, Interval(t))) == -f_sign0) return proven(BoxFate::fails, "crossed f = 0");
     if (touched_at >= 0 && t - touched_at >= o.after_touch) {
       out.reason = touched + fmt::format(" at t <= {} s", touched_at);
-      return out;
+      break;
     }
     if (out.width_end > o.max_width || !std::isfinite(out.width_end)) {
       out.reason = fmt::format("enclosure wider than {}", o.max_width);
-      return out;
+      break;
     }
     h = std::min(2 * h, o.integrator.h_max);
   }
   if (out.reason.empty()) out.reason = touched_at >= 0 ? touched + fmt::format(" at t <= {} s", touched_at) : "horizon";
+  out.chain.clear();  // unresolved: no chain to certify
   return out;
 }
 

@@ -21,6 +21,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,7 @@ struct ReachOptions {
   double after_touch = 5.0;   ///< after touching a set, integrate this much longer for a proof of failure [s]
   bool ideal_sensing = false; ///< the arms know eps: f = 0 is no singular set
   int max_depth = 6;          ///< bisection depth limit (prove_region)
+  bool record_chain = false;  ///< keep each proven box's enclosure chain (BoxOutcome::chain) for a certificate
   ValidatedOptions integrator;
   void validate() const;      ///< throws std::invalid_argument naming the field
 };
@@ -81,6 +83,9 @@ struct BoxOutcome {
   long steps = 0;       ///< accepted validated steps
   long rejected = 0;    ///< steps retried with h / 2
   double width_end = 0; ///< max component width of the last enclosure
+  /// With ReachOptions::record_chain and a proven fate: the initial set and every accepted step.
+  LohnerSet<3> start;
+  std::vector<StepEnclosure<3>> chain;
 };
 
 /// A box of initial states (eps1, eps2, d_hat) [rad, rad, m]: lo <= hi componentwise.
@@ -110,5 +115,19 @@ struct ProvenBox {
 std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
                                     const ReachOptions& options,
                                     const std::function<void(const std::vector<ProvenBox>&)>& progress = {});
+
+/// What a certificate of proven boxes records about the problem (reach_certificate.cpp).
+struct ReachCertificateInput {
+  const ReducedSeriesProblem* problem = nullptr;
+  ReachOptions options;
+  InitialBox root;
+  double c_lo = 0;
+  std::string level_certificate;  ///< the text of the c_lo certificate (verify/prover.hpp write_certificate)
+};
+
+/// Writes the certificate of proven boxes (docs/prove.md §5): every leaf with its fate,
+/// and for each proven leaf its enclosure chain in hex floats; comanip check re-verifies it
+/// (verify/reach_checker.hpp). The leaves need ReachOptions::record_chain.
+void write_reach_certificate(const ReachCertificateInput& in, const std::vector<ProvenBox>& leaves, std::ostream& out);
 
 }  // namespace comanip::verify

@@ -126,6 +126,8 @@ struct StepEnclosure {
   double t0 = 0, t1 = 0;
   IVec<N> over;  ///< every solution on [t0, t1] (the a-priori enclosure)
   IVec<N> end;   ///< every solution at t1
+  IMat<N> over_jacobian;  ///< every solution's Jacobian on [t0, t1] (the variational a-priori enclosure)
+  LohnerSet<N> set;       ///< the set x_c + B r, r in R, holding every solution at t1 (end is its hull, cut)
 };
 
 namespace detail {
@@ -138,20 +140,9 @@ IMat<N> identity() {
   return m;
 }
 
-template <int N>
-IMat<N> mul(const IMat<N>& a, const IMat<N>& b) {
-  IMat<N> r;
-  for (int i = 0; i < N; ++i)
-    for (int j = 0; j < N; ++j) {
-      Interval s = a[i][0] * b[0][j];
-      for (int k = 1; k < N; ++k) s += a[i][k] * b[k][j];
-      r[i][j] = s;
-    }
-  return r;
-}
-
-template <int N>
-IMat<N> mul(const IMat<N>& a, const DMat<N>& b) {
+/// a b for an interval or a double matrix b.
+template <int N, class B>
+IMat<N> mul(const IMat<N>& a, const std::array<std::array<B, N>, N>& b) {
   IMat<N> r;
   for (int i = 0; i < N; ++i)
     for (int j = 0; j < N; ++j) {
@@ -439,6 +430,8 @@ bool validated_step(const P& problem, LohnerSet<P::dim>& set, double t, double h
   out.t1 = t1;
   out.over = E;
   out.end = end;
+  out.over_jacobian = EJ;
+  out.set = next;
   set = next;
   return true;
 }

@@ -1,0 +1,227 @@
+// The certificate of proven boxes (verify/reach_certificate.cpp) and its independent
+// checker (verify/reach_checker.cpp): a small run's certificate holds, and unsound
+// changes (a bound moved inwards by one ulp, a dropped step, a changed fate or
+// parameter) are rejected naming the box and the step.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "comanip/analysis/roa.hpp"
+#include "comanip/io/scenarios.hpp"
+#include "comanip/verify/prover.hpp"
+#include "comanip/verify/reach.hpp"
+#include "comanip/verify/reach_checker.hpp"
+
+namespace comanip::verify {
+namespace {
+
+constexpr double deg = std::numbers::pi / 180;
+
+struct Certified {
+  std::vector<ProvenBox> leaves;
+  std::string text;
+};
+
+/// prove_region on root and its certificate, with c_lo over the motion's full period (as comanip prove).
+Certified certify_region(const std::string& name, const InitialBox& root, int depth, bool ideal_sensing) {
+  const Config c = scenario(name);
+  const Signal& w = c.params.motion.phi_dot;
+  const double horizon = std::max(c.integrator.horizon, 2 * std::numbers::pi / std::abs(w.omega) + 1);
+  const CertifiedSet cert = certified_set(c.params, horizon, ideal_sensing);
+  EXPECT_TRUE(cert.proof);
+  const ReducedSeriesProblem problem(c.params);
+  ReachOptions o;
+  o.max_depth = depth;
+  o.horizon = 30;
+  o.record_chain = true;
+  o.ideal_sensing = ideal_sensing;
+  Certified run;
+  run.leaves = prove_region(problem, root, cert.level, o);
+  std::ostringstream level, out;
+  write_certificate(*cert.proof, level);
+  write_reach_certificate({&problem, o, root, cert.level, level.str()}, run.leaves, out);
+  run.text = out.str();
+  return run;
+}
+
+ReachCheckResult check(const std::string& text) {
+  std::istringstream in(text);
+  return check_reach_certificate(in);
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+std::string join(const std::vector<std::string>& lines) {
+  std::string s;
+  for (const auto& l : lines) s += l + "\n";
+  return s;
+}
+std::vector<std::string> fields(const std::string& line) {
+  std::vector<std::string> t;
+  std::istringstream in(line);
+  for (std::string f; in >> f;) t.push_back(f);
+  return t;
+}
+std::string unfields(const std::vector<std::string>& t) {
+  std::string s;
+  for (const auto& f : t) s += (s.empty() ? "" : " ") + f;
+  return s;
+}
+/// The index of box b's k-th step line.
+std::size_t step_line(const std::vector<std::string>& lines, long b, long k) {
+  const std::string head = "box " + std::to_string(b) + " ";
+  std::size_t i = 0;
+  while (i < lines.size() && lines[i].rfind(head, 0) != 0) ++i;
+  for (long seen = -1; ++i < lines.size();)
+    if (lines[i].rfind("step ", 0) == 0 && ++seen == k) return i;
+  ADD_FAILURE() << "no step " << k << " of box " << b;
+  return 0;
+}
+/// Moves the field after `key` (a lower end) on box b's k-th step one ulp up (inwards), or
+/// with halfway to the middle of its interval.
+std::string nudge(const std::string& text, long b, long k, const std::string& key, bool halfway = false) {
+  auto lines = lines_of(text);
+  const std::size_t i = step_line(lines, b, k);
+  auto t = fields(lines[i]);
+  for (std::size_t f = 0; f + 1 < t.size(); ++f)
+    if (t[f] == key) {
+      const double v = std::strtod(t[f + 1].c_str(), nullptr), w = std::strtod(t[f + 2].c_str(), nullptr);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%a", halfway ? 0.5 * (v + w) : std::nextafter(v, HUGE_VAL));
+      t[f + 1] = buf;
+      break;
+    }
+  lines[i] = unfields(t);
+  return join(lines);
+}
+
+TEST(ReachCertificate, SmallRunHoldsAndUnsoundChangesAreRejected) {
+  // fig8 with ideal sensing (a small c_lo certificate), eps_i in [12, 30] deg, d_hat in
+  // [0.6, 0.8] m, depth 2: one leaf converges after 2 validated steps, three are unresolved
+  const InitialBox root{{12 * deg, 12 * deg, 0.6}, {30 * deg, 30 * deg, 0.8}};
+  const Certified run = certify_region("fig8", root, 2, true);
+  long converging = 0, steps = 0;
+  double volume = 0;
+  for (const auto& l : run.leaves) {
+    if (l.outcome.fate == BoxFate::converges) ++converging, volume += l.box.volume();
+    if (l.outcome.fate != BoxFate::unresolved) steps += static_cast<long>(l.outcome.chain.size());
+  }
+  ASSERT_GE(converging, 1);
+  ASSERT_GT(steps, 0);
+  const ReachCheckResult ok = check(run.text);
+  ASSERT_TRUE(ok.ok) << ok.message;
+  EXPECT_EQ(ok.boxes, static_cast<long>(run.leaves.size()));
+  EXPECT_EQ(ok.converging, converging);
+  EXPECT_EQ(ok.steps, steps);
+  EXPECT_DOUBLE_EQ(ok.converging_volume, volume);  // the same boxes' volumes, summed in the same order
+
+  // the first converging leaf with a chain of >= 2 steps
+  long b = -1;
+  for (std::size_t i = 0; i < run.leaves.size() && b < 0; ++i)
+    if (run.leaves[i].outcome.fate == BoxFate::converges && run.leaves[i].outcome.chain.size() >= 2) b = static_cast<long>(i);
+  ASSERT_GE(b, 0);
+  const std::string where = "box " + std::to_string(b) + " ";
+
+  // the next set's R, lower end of component 0, one ulp inwards
+  const ReachCheckResult r1 = check(nudge(run.text, b, 1, "R"));
+  EXPECT_FALSE(r1.ok);
+  EXPECT_NE(r1.message.find(where), std::string::npos) << r1.message;
+  EXPECT_NE(r1.message.find("step 1 "), std::string::npos) << r1.message;
+  EXPECT_NE(r1.message.find("not inside the recorded next set"), std::string::npos) << r1.message;
+  // the a-priori enclosure E cut to its upper half in component 0 (one ulp inwards may
+  // still pass the Picard test, and is then a valid enclosure)
+  const ReachCheckResult r2 = check(nudge(run.text, b, 0, "E", true));
+  EXPECT_FALSE(r2.ok);
+  EXPECT_NE(r2.message.find("step 0 "), std::string::npos) << r2.message;
+  EXPECT_NE(r2.message.find("a-priori test fails"), std::string::npos) << r2.message;
+  // a dropped step (the box's step count adjusted)
+  {
+    auto lines = lines_of(run.text);
+    const std::size_t i = step_line(lines, b, 0);
+    lines.erase(lines.begin() + static_cast<long>(i));
+    for (std::size_t j = i; j-- > 0;)
+      if (lines[j].rfind("box ", 0) == 0) {
+        auto t = fields(lines[j]);
+        t.back() = std::to_string(std::stol(t.back()) - 1);
+        lines[j] = unfields(t);
+        break;
+      }
+    const ReachCheckResult r3 = check(join(lines));
+    EXPECT_FALSE(r3.ok);
+    EXPECT_NE(r3.message.find(where), std::string::npos) << r3.message;
+    EXPECT_NE(r3.message.find("a step is missing"), std::string::npos) << r3.message;
+  }
+  // an unresolved leaf claimed to converge (no chain: its box is not in {V_w < c_lo})
+  for (std::size_t i = 0; i < run.leaves.size(); ++i)
+    if (run.leaves[i].outcome.fate == BoxFate::unresolved) {
+      auto lines = lines_of(run.text);
+      for (auto& l : lines)
+        if (l.rfind("box " + std::to_string(i) + " unresolved", 0) == 0) l.replace(l.find("unresolved"), 10, "converges");
+      const ReachCheckResult r4 = check(join(lines));
+      EXPECT_FALSE(r4.ok);
+      EXPECT_NE(r4.message.find("box " + std::to_string(i) + " "), std::string::npos) << r4.message;
+      break;
+    }
+  // another gain in the dynamics: the recorded enclosures are not those of that loop
+  {
+    auto lines = lines_of(run.text);
+    for (auto& l : lines)
+      if (l.rfind("param k_eps1 ", 0) == 0) l = "param k_eps1 0x1.1p-1";
+    EXPECT_FALSE(check(join(lines)).ok);
+  }
+  // a c_lo above the embedded certificate's proven level
+  {
+    auto lines = lines_of(run.text);
+    for (auto& l : lines)
+      if (l.rfind("c_lo ", 0) == 0) {
+        const double v = std::strtod(l.c_str() + 5, nullptr);
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "c_lo %a", std::nextafter(v, HUGE_VAL));
+        l = buf;
+        break;
+      }
+    const ReachCheckResult r3 = check(join(lines));
+    EXPECT_FALSE(r3.ok);
+    EXPECT_NE(r3.message.find("exceeds the proven level"), std::string::npos) << r3.message;
+  }
+  // a truncated certificate is malformed, not rejected
+  EXPECT_THROW(check(run.text.substr(0, run.text.size() / 2)), std::invalid_argument);
+  EXPECT_THROW(check("comanip-certificate 1\n"), std::invalid_argument);
+}
+
+TEST(ReachCertificate, FailingBoxHoldsAndItsChangesAreRejected) {
+  // around a sampled start that reaches f = 0 at t = 0.117 s (docs/prove.md §3): fails in 5 steps
+  const InitialBox root{{-75 * deg, -77 * deg, 1.75}, {-72 * deg, -74 * deg, 1.85}};
+  const Certified run = certify_region("fig9", root, 0, false);
+  ASSERT_EQ(run.leaves.size(), 1u);
+  ASSERT_EQ(run.leaves[0].outcome.fate, BoxFate::fails);
+  const ReachCheckResult ok = check(run.text);
+  ASSERT_TRUE(ok.ok) << ok.message;
+  EXPECT_EQ(ok.failing, 1);
+  EXPECT_EQ(ok.failing_volume, root.volume());
+  // the last step's set one ulp inwards
+  const long last = static_cast<long>(run.leaves[0].outcome.chain.size()) - 1;
+  const ReachCheckResult r1 = check(nudge(run.text, 0, last, "R"));
+  EXPECT_FALSE(r1.ok);
+  EXPECT_NE(r1.message.find("step " + std::to_string(last) + " "), std::string::npos) << r1.message;
+  // claimed to converge: its enclosures cross f = 0
+  {
+    auto lines = lines_of(run.text);
+    for (auto& l : lines)
+      if (l.rfind("box 0 fails", 0) == 0) l.replace(6, 5, "converges");
+    const ReachCheckResult r2 = check(join(lines));
+    EXPECT_FALSE(r2.ok);
+    EXPECT_NE(r2.message.find("box 0 "), std::string::npos) << r2.message;
+  }
+}
+
+}  // namespace
+}  // namespace comanip::verify
