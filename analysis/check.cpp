@@ -66,10 +66,14 @@ int run_check_reach(const CheckOptions& o, std::istream& in) {
     fmt::print(stderr, "comanip check: REJECTED {}: {}\n", o.cert, r.message);
     return 1;
   }
-  const double v = r.root_volume > 0 ? r.root_volume : 1;
+  // of the root box's volume; a root box of zero volume (a point) counts boxes, as comanip prove
+  auto fraction = [&](double volume, long count) {
+    return r.root_volume > 0 ? volume / r.root_volume : (count > 0 ? 1.0 : 0.0);
+  };
   fmt::print("comanip check: {} holds: {} boxes, {} validated steps re-verified; converges {} boxes (volume fraction "
              "{:.6g}), fails {} boxes ({:.6g}), unresolved {} boxes; c_lo = {:.10g} (its certificate re-verified)\n",
-             o.cert, r.boxes, r.steps, r.converging, r.converging_volume / v, r.failing, r.failing_volume / v,
+             o.cert, r.boxes, r.steps, r.converging, fraction(r.converging_volume, r.converging), r.failing,
+             fraction(r.failing_volume, r.failing),
              r.unresolved, r.c_lo);
   return 0;
 }

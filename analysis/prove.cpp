@@ -26,7 +26,7 @@ struct ProveOptions {
   ConfigOptions config;
   std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", out = "prove.csv", trace, certificate;
   double horizon = 300, h_max = 0.5, max_width = 4, after_touch = 5;
-  int order = 8, depth = 6;
+  int order = 8, depth = 6, threads = 1;
   bool ideal_sensing = false;
 };
 
@@ -60,6 +60,7 @@ int run_prove(const ProveOptions& o) {
   ro.integrator.order = o.order;
   ro.integrator.h_max = o.h_max;
   ro.record_chain = !o.certificate.empty();
+  ro.threads = o.threads;
   ro.validate();
   verify::InitialBox root;
   const double deg_to_rad = std::numbers::pi / 180;
@@ -172,6 +173,8 @@ std::function<int()> add_prove(CLI::App& app) {
   sub->add_option("--horizon", o->horizon, "longest validated integration per box [s]")->capture_default_str();
   sub->add_option("--depth", o->depth, "bisection depth limit")->capture_default_str();
   sub->add_option("--order", o->order, "Taylor order")->capture_default_str();
+  sub->add_option("--threads", o->threads, "boxes proved in parallel (the output does not depend on it)")
+      ->capture_default_str();
   sub->add_option("--h-max", o->h_max, "largest step, a power of two [s]")->capture_default_str();
   sub->add_option("--max-width", o->max_width, "give up on a box whose enclosure gets wider")->capture_default_str();
   sub->add_option("--after-touch", o->after_touch, "integrate this long after touching a set, for a proof of failure [s]")

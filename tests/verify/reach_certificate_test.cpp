@@ -27,7 +27,8 @@ struct Certified {
 };
 
 /// prove_region on root and its certificate, with c_lo over the motion's full period (as comanip prove).
-Certified certify_region(const std::string& name, const InitialBox& root, int depth, bool ideal_sensing) {
+Certified certify_region(const std::string& name, const InitialBox& root, int depth, bool ideal_sensing,
+                         int threads = 1) {
   const Config c = scenario(name);
   const Signal& w = c.params.motion.phi_dot;
   const double horizon = std::max(c.integrator.horizon, 2 * std::numbers::pi / std::abs(w.omega) + 1);
@@ -39,6 +40,7 @@ Certified certify_region(const std::string& name, const InitialBox& root, int de
   o.horizon = 30;
   o.record_chain = true;
   o.ideal_sensing = ideal_sensing;
+  o.threads = threads;
   Certified run;
   run.leaves = prove_region(problem, root, cert.level, o);
   std::ostringstream level, out;
@@ -221,6 +223,37 @@ TEST(ReachCertificate, FailingBoxHoldsAndItsChangesAreRejected) {
     EXPECT_FALSE(r2.ok);
     EXPECT_NE(r2.message.find("box 0 "), std::string::npos) << r2.message;
   }
+}
+
+/// docs/roa.md §1: at d = 1.0 m, k_delta = 1, ideal sensing, the start eps(0) = (57.97, 50.94) deg,
+/// d_hat(0) = 4.283 m lies inside (43) and delta_hat reaches 0 at t = 1.537 s (sampled, CVODE).
+/// It must never be proven to converge (it stays unresolved: the enclosure blows up as
+/// delta_hat -> 0, where v_omega_hat = phi_dot / (2 delta_hat) (17) does).
+TEST(ReachCertificate, CounterexampleTo43IsNotProvenToConverge) {
+  Config c = scenario("fig8");
+  c.params.plant.d = 1.0;
+  c.params.adapt.k_delta = 1;
+  const Signal& w = c.params.motion.phi_dot;
+  const double c_lo = certified_set(c.params, 2 * std::numbers::pi / std::abs(w.omega) + 1, true).level;
+  ASSERT_GT(c_lo, 0.0);
+  const ReducedSeriesProblem problem(c.params);
+  ReachOptions o;
+  o.ideal_sensing = true;
+  o.horizon = 30;
+  const double e1 = 57.97 * deg, e2 = 50.94 * deg, dh = 4.283;
+  ASSERT_LT(e1 * e1 + e2 * e2 + std::pow(1 / dh - 1.0, 2), std::pow(std::numbers::pi / 2, 2));  // inside (43)
+  const BoxOutcome out = prove_box(problem, {{e1, e2, dh}, {e1, e2, dh}}, c_lo, o);
+  EXPECT_NE(out.fate, BoxFate::converges) << out.reason;
+  // no validated step can pass the time the solution reaches delta_hat = 0 (1.537 s, to the 4 digits printed)
+  EXPECT_LT(out.t, 1.5375) << out.reason;
+}
+
+TEST(ReachCertificate, SameBytesForAnyThreadCount) {
+  const InitialBox root{{12 * deg, 12 * deg, 0.6}, {30 * deg, 30 * deg, 0.8}};
+  const Certified one = certify_region("fig8", root, 2, true, 1), two = certify_region("fig8", root, 2, true, 3);
+  ASSERT_EQ(one.leaves.size(), two.leaves.size());
+  EXPECT_GT(one.leaves.size(), 1u);
+  EXPECT_EQ(one.text, two.text);  // every leaf, its fate and chain, in depth-first order
 }
 
 }  // namespace

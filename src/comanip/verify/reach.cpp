@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <stdexcept>
 
@@ -40,6 +42,8 @@ void ReachOptions::validate() const {
     throw std::invalid_argument(fmt::format("prove.after_touch must be finite and >= 0, got {}", after_touch));
   if (max_depth < 0 || max_depth > 60)
     throw std::invalid_argument(fmt::format("prove.max_depth must be in 0..60, got {}", max_depth));
+  if (threads < 1 || threads > 1024)
+    throw std::invalid_argument(fmt::format("prove.threads must be in 1..1024, got {}", threads));
   integrator.validate();
 }
 
@@ -175,33 +179,79 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
       throw std::invalid_argument(fmt::format("box coordinate {} must be finite with lo <= hi, got [{}, {}]", i,
                                               root.lo[i], root.hi[i]));
   if (!(root.lo[2] > 0)) throw std::invalid_argument(fmt::format("box d_hat must be > 0, got {}", root.lo[2]));
-  std::vector<ProvenBox> leaves;
-  std::vector<std::pair<InitialBox, int>> stack{{root, 0}};
-  while (!stack.empty()) {
-    auto [b, depth] = stack.back();
-    stack.pop_back();
-    ProvenBox pb{b, depth, prove_box(problem, b, c_lo, o)};
-    if (pb.outcome.fate == BoxFate::unresolved && depth < o.max_depth) {
-      int k = 0;
-      double best = -1;
-      for (int i = 0; i < 3; ++i) {
-        const double scale = root.hi[i] - root.lo[i];
-        const double w = scale > 0 ? (b.hi[i] - b.lo[i]) / scale : 0;
-        if (w > best) best = w, k = i;
-      }
-      const double at = 0.5 * b.lo[k] + 0.5 * b.hi[k];
-      if (at > b.lo[k] && at < b.hi[k]) {
-        InitialBox left = b, right = b;
-        left.hi[k] = at;
-        right.lo[k] = at;
-        stack.push_back({right, depth + 1});  // left is popped first
-        stack.push_back({left, depth + 1});
+  // Breadth first, one round per depth, the boxes of a round in parallel; each box's
+  // place in the tree is its path ('0' the lower half, '1' the upper), and the leaves
+  // sorted by path are in depth-first order: the output does not depend on the threads.
+  struct Node {
+    InitialBox box;
+    int depth = 0;
+    std::string path;
+  };
+  // the widest coordinate relative to the root box, and its midpoint
+  auto halving = [&](const InitialBox& b) {
+    int k = 0;
+    double best = -1;
+    for (int c = 0; c < 3; ++c) {
+      const double scale = root.hi[c] - root.lo[c];
+      const double w = scale > 0 ? (b.hi[c] - b.lo[c]) / scale : 0;
+      if (w > best) best = w, k = c;
+    }
+    return std::pair<int, double>{k, 0.5 * b.lo[k] + 0.5 * b.hi[k]};
+  };
+  std::vector<Node> frontier{{root, 0, ""}};
+  std::vector<ProvenBox> done;
+  std::vector<std::string> done_path;
+  std::exception_ptr error;
+  while (!frontier.empty()) {
+    const long n = static_cast<long>(frontier.size());
+    std::vector<ProvenBox> results(frontier.size());
+    std::vector<char> split(frontier.size(), 0);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(o.threads)
+    for (long i = 0; i < n; ++i) {
+      const Node& node = frontier[static_cast<std::size_t>(i)];
+      ProvenBox& pb = results[static_cast<std::size_t>(i)];
+      try {
+        pb = ProvenBox{node.box, node.depth, prove_box(problem, node.box, c_lo, o)};
+      } catch (...) {
+#pragma omp critical(comanip_prove_region)
+        if (!error) error = std::current_exception();
         continue;
       }
+      const bool more = pb.outcome.fate == BoxFate::unresolved && node.depth < o.max_depth;
+      const auto [k, at] = halving(node.box);
+      split[static_cast<std::size_t>(i)] = more && at > node.box.lo[k] && at < node.box.hi[k];
+      if (!split[static_cast<std::size_t>(i)]) {
+#pragma omp critical(comanip_prove_region)
+        {
+          done.push_back(pb);
+          done_path.push_back(node.path);
+          if (progress) progress(done);
+        }
+      }
     }
-    leaves.push_back(std::move(pb));
-    if (progress) progress(leaves);
+    if (error) std::rethrow_exception(error);
+    std::vector<Node> next;
+    for (long i = 0; i < n; ++i) {
+      if (!split[static_cast<std::size_t>(i)]) continue;
+      const Node& node = frontier[static_cast<std::size_t>(i)];
+      const auto [k, at] = halving(node.box);
+      Node left = node, right = node;
+      left.box.hi[k] = at;
+      right.box.lo[k] = at;
+      left.depth = right.depth = node.depth + 1;
+      left.path += '0';
+      right.path += '1';
+      next.push_back(std::move(left));
+      next.push_back(std::move(right));
+    }
+    frontier = std::move(next);
   }
+  std::vector<std::size_t> order(done.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return done_path[a] < done_path[b]; });
+  std::vector<ProvenBox> leaves;
+  leaves.reserve(done.size());
+  for (std::size_t i : order) leaves.push_back(std::move(done[i]));
   return leaves;
 }
 

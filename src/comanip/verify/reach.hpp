@@ -69,6 +69,7 @@ struct ReachOptions {
   bool ideal_sensing = false; ///< the arms know eps: f = 0 is no singular set
   int max_depth = 6;          ///< bisection depth limit (prove_region)
   bool record_chain = false;  ///< keep each proven box's enclosure chain (BoxOutcome::chain) for a certificate
+  int threads = 1;            ///< boxes proved in parallel (prove_region; the leaves do not depend on it)
   ValidatedOptions integrator;
   void validate() const;      ///< throws std::invalid_argument naming the field
 };
@@ -111,7 +112,8 @@ struct ProvenBox {
 
 /// Bisection: a box neither converging nor failing is split in half along its widest
 /// coordinate (relative to the root box) until options.max_depth; leaves in depth-first
-/// order (the same for every run). progress(leaves done, volume resolved fraction).
+/// order (the same for every run and thread count). progress(the leaves so far, in the
+/// order they finished) is called under a lock.
 std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
                                     const ReachOptions& options,
                                     const std::function<void(const std::vector<ProvenBox>&)>& progress = {});

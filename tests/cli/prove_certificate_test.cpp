@@ -1,0 +1,54 @@
+// `comanip prove --certificate` and `comanip check` on it: the certificate checks,
+// a tampered one exits 1 naming the box and step, a truncated one or a foreign
+// configuration exits 2. Ideal sensing keeps the embedded c_lo certificate small.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "cli/cli_fixture.hpp"
+
+namespace {
+
+using namespace comanip_cli_test;
+
+/// A hex float one ulp up.
+std::string fmt_ulp_up(const std::string& hex) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%a", std::nextafter(std::strtod(hex.c_str(), nullptr), HUGE_VAL));
+  return buf;
+}
+
+constexpr const char* prove_small =
+    "prove --scenario fig8 --ideal-sensing --eps1-deg 12:20 --eps2-deg 12:20 --d-hat 0.6:0.8 --depth 0 --horizon 30";
+
+TEST_F(Cli, ProveCertificateChecks) {
+  const Outcome a = run(std::string(prove_small) + " --out P.csv --certificate P.cert");
+  ASSERT_EQ(a.status, 0) << a.err;
+  const Outcome b = run("check P.cert");
+  EXPECT_EQ(b.status, 0) << b.err;
+  EXPECT_NE(b.out.find("holds: 1 boxes"), std::string::npos) << b.out;
+  EXPECT_NE(b.out.find("converges 1 boxes (volume fraction 1)"), std::string::npos) << b.out;
+  EXPECT_EQ(run("check P.cert --scenario fig8").status, 0);
+  expect_bad_input("check P.cert --scenario fig8 --set adapt.k_eps1=0.6", "other parameters: k_eps1");
+  // the last step's set, one ulp narrower
+  const std::string text = slurp(dir / "P.cert");
+  const auto step = text.rfind("\nstep ");
+  ASSERT_NE(step, std::string::npos);
+  const auto r = text.find(" R ", step) + 3;
+  const auto r_end = text.find(' ', r);
+  std::string bad = text;
+  bad.replace(r, r_end - r, fmt_ulp_up(text.substr(r, r_end - r)));
+  write("T.cert", bad);
+  const Outcome t = run("check T.cert");
+  EXPECT_EQ(t.status, 1);
+  EXPECT_NE(t.err.find("REJECTED T.cert: box 0 "), std::string::npos) << t.err;
+  EXPECT_NE(t.err.find("step "), std::string::npos) << t.err;
+  write("H.cert", text.substr(0, text.rfind("end certificate")));
+  expect_bad_input("check H.cert", "truncated");
+}
+
+TEST_F(Cli, ProveCertificateRejectsAnUnwritablePath) {
+  expect_bad_input(std::string(prove_small) + " --out P.csv --certificate no/such/dir/P.cert", "no/such/dir");
+}
+
+}  // namespace
