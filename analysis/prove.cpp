@@ -4,10 +4,18 @@
 // their fates and volumes; --trace writes the root box's enclosure step by step.
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "comanip/analysis/roa.hpp"
@@ -27,7 +35,7 @@ struct ProveOptions {
   std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", out = "prove.csv", trace, certificate;
   double horizon = 300, h_max = 0.5, max_width = 4, after_touch = 5;
   int order = 8, depth = 6, threads = 1;
-  bool ideal_sensing = false;
+  bool ideal_sensing = false, resume = false;
 };
 
 std::array<double, 2> parse_range(const std::string& name, const std::string& s, double scale) {
@@ -47,6 +55,68 @@ std::array<double, 2> parse_range(const std::string& name, const std::string& s,
   const std::array<double, 2> r{num(s.substr(0, colon)), num(s.substr(colon + 1))};
   if (!(r[0] <= r[1])) throw std::invalid_argument(fmt::format("{} range is reversed: '{}'", name, s));
   return r;
+}
+
+/// Whether a partial file starts with these metadata lines around the two certified.* lines.
+void same_settings(const std::string& partial, const std::string& before_level, const std::string& after_level) {
+  std::ifstream in(partial, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  bool same = text.compare(0, before_level.size(), before_level) == 0;
+  std::size_t at = before_level.size();
+  for (const char* key : {"# certified.level: ", "# certified.method: "}) {
+    same = same && text.compare(at, std::strlen(key), key) == 0;
+    at = same ? text.find('\n', at) + 1 : 0;
+    same = same && at > 0;
+  }
+  if (!same || text.compare(at, after_level.size(), after_level) != 0)
+    throw std::invalid_argument(fmt::format("--resume: '{}' was written with other settings", partial));
+}
+
+/// The finished nodes in a partial file written with the same settings (head); a torn
+/// last line (no newline: the run was killed while writing it) is cut off.
+std::map<std::string, std::optional<verify::BoxOutcome>> read_journal(const std::string& partial, const std::string& head) {
+  std::ifstream in(partial, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  if (text.compare(0, head.size(), head) != 0)
+    throw std::invalid_argument(fmt::format("--resume: '{}' was written with other settings", partial));
+  std::size_t keep = text.rfind('\n');
+  keep = keep == std::string::npos || keep < head.size() ? head.size() : keep + 1;
+  std::map<std::string, std::optional<verify::BoxOutcome>> known;
+  std::istringstream lines(text.substr(head.size(), keep - head.size()));
+  long line_no = 0;
+  for (std::string line; std::getline(lines, line);) {
+    ++line_no;
+    std::istringstream l(line);
+    std::string kind, path, fate, t, width;
+    verify::BoxOutcome b;
+    l >> kind >> path;
+    auto bad = [&] {
+      return std::invalid_argument(fmt::format("--resume: '{}' line {} after the header is malformed", partial, line_no));
+    };
+    if (path.empty() || path[0] != 'r') throw bad();
+    path.erase(0, 1);
+    if (kind == "split") {
+      known[path] = std::nullopt;
+      continue;
+    }
+    if (kind != "leaf" || !(l >> fate >> t >> b.steps >> b.rejected >> width)) throw bad();
+    if (fate == "converges") b.fate = verify::BoxFate::converges;
+    else if (fate == "fails") b.fate = verify::BoxFate::fails;
+    else if (fate == "unresolved") b.fate = verify::BoxFate::unresolved;
+    else throw bad();
+    b.t = std::strtod(t.c_str(), nullptr);
+    b.width_end = std::strtod(width.c_str(), nullptr);
+    std::getline(l, b.reason);
+    if (!b.reason.empty() && b.reason[0] == ' ') b.reason.erase(0, 1);
+    known[path] = b;
+  }
+  if (keep < text.size() && ::truncate(partial.c_str(), static_cast<off_t>(keep)) != 0)
+    throw std::runtime_error(fmt::format("cannot truncate '{}'", partial));
+  return known;
 }
 
 int run_prove(const ProveOptions& o) {
@@ -75,6 +145,27 @@ int run_prove(const ProveOptions& o) {
   if (!o.trace.empty()) trace_file = std::make_unique<AtomicFile>(o.trace);
   std::unique_ptr<AtomicFile> certificate_file;
   if (!o.certificate.empty()) certificate_file = std::make_unique<AtomicFile>(o.certificate);
+  const std::string partial = o.out + ".partial";
+  if (o.resume && !o.certificate.empty())
+    throw std::invalid_argument("--resume cannot write a --certificate: the partial file keeps no enclosure chains");
+  if (o.resume && !std::ifstream(partial)) throw std::invalid_argument(fmt::format("--resume: no partial file '{}'", partial));
+
+  // The output's metadata and column names, around the proven level's two lines; a partial
+  // file for --resume must have been written with the same (checked before the c_lo proof).
+  Metadata meta{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "prove"},
+                {"scenario", c.scenario}, {"prove.eps1_deg", o.eps1}, {"prove.eps2_deg", o.eps2},
+                {"prove.d_hat", o.d_hat}, {"prove.horizon", fmt::format("{}", ro.horizon)},
+                {"prove.max_depth", std::to_string(ro.max_depth)}, {"prove.order", std::to_string(ro.integrator.order)},
+                {"prove.h_max", fmt::format("{}", ro.integrator.h_max)},
+                {"prove.max_width", fmt::format("{}", ro.max_width)},
+                {"prove.after_touch", fmt::format("{}", ro.after_touch)},
+                {"prove.ideal_sensing", o.ideal_sensing ? "true" : "false"},
+                {"prove.arithmetic", verify::arithmetic_description()}};
+  std::string before_level, after_level;
+  for (const auto& [k, v] : meta) before_level += fmt::format("# {}: {}\n", k, v);
+  for (const auto& [k, v, u] : describe(c)) after_level += fmt::format("# {}: {}\n", k, v);
+  after_level += "index,depth,eps1_lo,eps1_hi,eps2_lo,eps2_hi,d_hat_lo,d_hat_hi,volume,fate,t,steps,rejected,width_end,reason\n";
+  if (o.resume) same_settings(partial, before_level, after_level);
 
   // the proven level over the motion's whole range (a full period of a sinusoid)
   double horizon_c = c.integrator.horizon;
@@ -98,6 +189,31 @@ int run_prove(const ProveOptions& o) {
     });
     trace_file->write(text);
   }
+  std::string text = before_level;
+  text += fmt::format("# certified.level: {}\n# certified.method: {}\n", cert.level, cert.method);
+  text += after_level;
+  // Every finished node of the tree goes to OUT.partial as it finishes (--resume reads it back).
+  const std::string head = text;
+  verify::RegionJournal journal;
+  if (o.resume) journal.known = read_journal(partial, head);
+  std::FILE* jf = std::fopen(partial.c_str(), o.resume ? "ab" : "wb");
+  if (!jf) throw std::invalid_argument(fmt::format("cannot write '{}'", partial));
+  if (!o.resume) std::fputs(head.c_str(), jf);
+  journal.record = [&](const std::string& path, const verify::ProvenBox* leaf) {
+    if (!leaf) {
+      std::fprintf(jf, "split r%s\n", path.c_str());
+    } else {
+      const auto& b = leaf->outcome;
+      std::string reason = b.reason;
+      for (char& ch : reason)
+        if (ch == '\n') ch = ' ';
+      std::fputs(fmt::format("leaf r{} {} {:a} {} {} {:a} {}\n", path, to_string(b.fate), b.t, b.steps, b.rejected,
+                             b.width_end, reason)
+                     .c_str(),
+                 jf);
+    }
+    std::fflush(jf);
+  };
   double last_report = 0;
   const auto leaves = verify::prove_region(problem, root, cert.level, ro, [&](const std::vector<verify::ProvenBox>& done) {
     if (seconds() - last_report >= 2) {  // a line every 2 s at most, after a leaf
@@ -108,23 +224,10 @@ int run_prove(const ProveOptions& o) {
       fmt::print(stderr, "  {} leaves, {:.1f} s: converges {:.4f}, fails {:.4f}, unresolved {:.4f} of the box volume\n",
                  done.size(), seconds(), v[0] / total, v[1] / total, v[2] / total);
     }
-  });
+  }, &journal);
+  if (std::fclose(jf) != 0) throw std::runtime_error(fmt::format("writing '{}' failed", partial));
   const double elapsed = seconds();
 
-  Metadata meta{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "prove"},
-                {"scenario", c.scenario}, {"prove.eps1_deg", o.eps1}, {"prove.eps2_deg", o.eps2},
-                {"prove.d_hat", o.d_hat}, {"prove.horizon", fmt::format("{}", ro.horizon)},
-                {"prove.max_depth", std::to_string(ro.max_depth)}, {"prove.order", std::to_string(ro.integrator.order)},
-                {"prove.h_max", fmt::format("{}", ro.integrator.h_max)},
-                {"prove.max_width", fmt::format("{}", ro.max_width)},
-                {"prove.after_touch", fmt::format("{}", ro.after_touch)},
-                {"prove.ideal_sensing", o.ideal_sensing ? "true" : "false"},
-                {"prove.arithmetic", verify::arithmetic_description()},
-                {"certified.level", fmt::format("{}", cert.level)}, {"certified.method", cert.method}};
-  for (const auto& [k, v, u] : describe(c)) meta.emplace_back(k, v);
-  std::string text;
-  for (const auto& [k, v] : meta) text += fmt::format("# {}: {}\n", k, v);
-  text += "index,depth,eps1_lo,eps1_hi,eps2_lo,eps2_hi,d_hat_lo,d_hat_hi,volume,fate,t,steps,rejected,width_end,reason\n";
   double vol[3]{};
   long count[3]{}, steps = 0;
   for (std::size_t i = 0; i < leaves.size(); ++i) {
@@ -151,6 +254,7 @@ int run_prove(const ProveOptions& o) {
   file.commit();
   if (trace_file) trace_file->commit();
   if (certificate_file) certificate_file->commit();
+  std::remove(partial.c_str());
   const double total = root.volume();
   auto frac = [&](int k) { return total > 0 ? vol[k] / total : (count[k] > 0 ? 1.0 : 0.0); };
   fmt::print("c_lo {:.9g}\nleaves {}\nconverges {} boxes, volume fraction {:.6g}\nfails {} boxes, volume fraction {:.6g}\n"
@@ -182,6 +286,7 @@ std::function<int()> add_prove(CLI::App& app) {
   sub->add_flag("--ideal-sensing", o->ideal_sensing, "the arms know eps exactly: f = 0 is no singular set");
   sub->add_option("--trace", o->trace, "also write the root box's enclosure at every step to this CSV");
   sub->add_option("--out", o->out, "output CSV of the leaf boxes")->capture_default_str();
+  sub->add_flag("--resume", o->resume, "continue OUT.partial from an interrupted run with the same settings");
   sub->add_option("--certificate", o->certificate,
                   "also write a certificate of the proven boxes' enclosure chains, for comanip check");
   return [o] { return run_prove(*o); };

@@ -1,6 +1,7 @@
 // `comanip prove --certificate` and `comanip check` on it: the certificate checks,
 // a tampered one exits 1 naming the box and step, a truncated one or a foreign
-// configuration exits 2. Ideal sensing keeps the embedded c_lo certificate small.
+// configuration exits 2. `comanip prove --resume` continues a partial file to the
+// same bytes. Ideal sensing keeps the c_lo proof and its certificate small.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -49,6 +50,28 @@ TEST_F(Cli, ProveCertificateChecks) {
 
 TEST_F(Cli, ProveCertificateRejectsAnUnwritablePath) {
   expect_bad_input(std::string(prove_small) + " --out P.csv --certificate no/such/dir/P.cert", "no/such/dir");
+}
+
+TEST_F(Cli, ProveResumesAPartialFileToTheSameBytes) {
+  const std::string region =
+      "prove --scenario fig8 --ideal-sensing --eps1-deg 12:30 --eps2-deg 12:30 --d-hat 0.6:0.8 --depth 2 --horizon 30";
+  ASSERT_EQ(run(region + " --out REF.csv --threads 2").status, 0);
+  EXPECT_FALSE(fs::exists(dir / "REF.csv.partial"));
+  // an interrupted run: its header (the output's metadata and column names), the root and
+  // its lower half split, and a torn line (killed while writing it)
+  const std::string ref = slurp(dir / "REF.csv");
+  const std::string head = ref.substr(0, ref.find("\n0,") + 1);
+  write("K.csv.partial", head + "split r\nsplit r0\nleaf r00 conv");
+  const Outcome r = run(region + " --resume --out K.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(dir / "K.csv"), ref);
+  EXPECT_FALSE(fs::exists(dir / "K.csv.partial"));
+  // other settings, no partial file, a certificate: bad input
+  write("K.csv.partial", head + "split r\n");
+  expect_bad_input(region + " --order 6 --resume --out K.csv", "other settings");
+  fs::remove(dir / "K.csv.partial");
+  expect_bad_input(region + " --resume --out K.csv", "no partial file");
+  expect_bad_input(region + " --resume --out K.csv --certificate K.cert", "--resume cannot write a --certificate");
 }
 
 }  // namespace

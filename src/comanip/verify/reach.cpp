@@ -172,7 +172,8 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
 
 std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
                                     const ReachOptions& o,
-                                    const std::function<void(const std::vector<ProvenBox>&)>& progress) {
+                                    const std::function<void(const std::vector<ProvenBox>&)>& progress,
+                                    const RegionJournal* journal) {
   o.validate();
   for (int i = 0; i < 3; ++i)
     if (!(root.lo[i] <= root.hi[i]) || !std::isfinite(root.lo[i]) || !std::isfinite(root.hi[i]))
@@ -210,23 +211,35 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
     for (long i = 0; i < n; ++i) {
       const Node& node = frontier[static_cast<std::size_t>(i)];
       ProvenBox& pb = results[static_cast<std::size_t>(i)];
+      const std::optional<BoxOutcome>* prior = nullptr;  // the node's fate in the interrupted run
+      if (journal) {
+        const auto it = journal->known.find(node.path);
+        if (it != journal->known.end()) prior = &it->second;
+      }
+      const bool resumed = prior != nullptr;
+      if (resumed && !*prior) {  // split
+        split[static_cast<std::size_t>(i)] = 1;
+        continue;
+      }
       try {
-        pb = ProvenBox{node.box, node.depth, prove_box(problem, node.box, c_lo, o)};
+        pb = ProvenBox{node.box, node.depth, resumed ? **prior : prove_box(problem, node.box, c_lo, o)};
       } catch (...) {
 #pragma omp critical(comanip_prove_region)
         if (!error) error = std::current_exception();
         continue;
       }
-      const bool more = pb.outcome.fate == BoxFate::unresolved && node.depth < o.max_depth;
+      const bool more = !resumed && pb.outcome.fate == BoxFate::unresolved && node.depth < o.max_depth;
       const auto [k, at] = halving(node.box);
       split[static_cast<std::size_t>(i)] = more && at > node.box.lo[k] && at < node.box.hi[k];
-      if (!split[static_cast<std::size_t>(i)]) {
 #pragma omp critical(comanip_prove_region)
-        {
+      {
+        if (!split[static_cast<std::size_t>(i)]) {
           done.push_back(pb);
           done_path.push_back(node.path);
           if (progress) progress(done);
         }
+        if (!resumed && journal && journal->record)
+          journal->record(node.path, split[static_cast<std::size_t>(i)] ? nullptr : &pb);
       }
     }
     if (error) std::rethrow_exception(error);

@@ -22,6 +22,8 @@
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -110,13 +112,23 @@ struct ProvenBox {
   BoxOutcome outcome;
 };
 
+/// The finished nodes of an interrupted bisection (comanip prove --resume), keyed by their
+/// path in the tree ('0' the lower half, '1' the upper; the root is ""): nullopt for a
+/// split node, else the leaf's outcome (without its chain). record, if set, is called
+/// under the lock for every node finished in this run (leaf null for a split node).
+struct RegionJournal {
+  std::map<std::string, std::optional<BoxOutcome>> known;
+  std::function<void(const std::string& path, const ProvenBox* leaf)> record;
+};
+
 /// Bisection: a box neither converging nor failing is split in half along its widest
 /// coordinate (relative to the root box) until options.max_depth; leaves in depth-first
 /// order (the same for every run and thread count). progress(the leaves so far, in the
 /// order they finished) is called under a lock.
 std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
                                     const ReachOptions& options,
-                                    const std::function<void(const std::vector<ProvenBox>&)>& progress = {});
+                                    const std::function<void(const std::vector<ProvenBox>&)>& progress = {},
+                                    const RegionJournal* journal = nullptr);
 
 /// What a certificate of proven boxes records about the problem (reach_certificate.cpp).
 struct ReachCertificateInput {
