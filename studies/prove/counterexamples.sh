@@ -15,7 +15,8 @@ mkdir -p "$out"
 set_d=(--scenario fig8 --set plant.d=1.0 --set adapt.k_delta=1)
 "$bin" roa "${set_d[@]}" --samples "$n" --eps1-deg -85:85 --eps2-deg -85:85 --d-hat 0.2:5 \
   --set integrator.horizon=200 --out "$out/roa.csv" 2>/dev/null
-grep -v '^#' "$out/roa.csv" | awk -F, 'NR > 1 && $10 == 1 && $5 == "singular" {print $1, $2, $3, $4}' | head -n "$boxes" |
+awk -F, -v n="$boxes" '!/^#/ && $1 != "index" && $10 == 1 && $5 == "singular" && c++ < n {print $1, $2, $3, $4}' \
+  "$out/roa.csv" |
   while read -r i e1 e2 dh; do
     "$bin" prove "${set_d[@]}" --eps1-deg "$(awk "BEGIN{print $e1-0.1}"):$(awk "BEGIN{print $e1+0.1}")" \
       --eps2-deg "$(awk "BEGIN{print $e2-0.1}"):$(awk "BEGIN{print $e2+0.1}")" \
