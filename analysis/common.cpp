@@ -1,5 +1,9 @@
 #include "common.hpp"
 
+#include <fmt/format.h>
+
+#include <numbers>
+
 #include "comanip/io/scenarios.hpp"
 
 // Both set by analysis/CMakeLists.txt.
@@ -33,6 +37,34 @@ std::filesystem::path studies_dir(const std::string& override_dir) {
   }
   if (fs::is_directory(COMANIP_STUDIES_SOURCE_DIR, ec)) return COMANIP_STUDIES_SOURCE_DIR;
   return "studies";
+}
+
+void StartBoxOptions::add_to(CLI::App& app) {
+  app.add_option("--eps1-deg", eps1, "eps1(0) range MIN:MAX [deg]")->capture_default_str();
+  app.add_option("--eps2-deg", eps2, "eps2(0) range MIN:MAX [deg]")->capture_default_str();
+  app.add_option("--d-hat", d_hat, "d_hat(0) range MIN:MAX [m]")->capture_default_str();
+}
+
+std::array<std::array<double, 2>, 3> StartBoxOptions::parse() const {
+  auto range = [](const char* name, const std::string& s, double scale) {
+    const auto colon = s.find(':');
+    if (colon == std::string::npos) throw std::invalid_argument(fmt::format("{} must be MIN:MAX, got '{}'", name, s));
+    auto num = [&](const std::string& t) {
+      std::size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(t, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != t.size())
+        throw std::invalid_argument(fmt::format("{} must be MIN:MAX numbers, got '{}'", name, s));
+      return v * scale;
+    };
+    return std::array<double, 2>{num(s.substr(0, colon)), num(s.substr(colon + 1))};
+  };
+  const double deg = std::numbers::pi / 180;
+  return {range("--eps1-deg", eps1, deg), range("--eps2-deg", eps2, deg), range("--d-hat", d_hat, 1.0)};
 }
 
 }  // namespace comanip::cli

@@ -1,6 +1,7 @@
 #pragma once
 // What every subcommand shares: --scenario/--config/--set handling and errors.
 #include <CLI/CLI.hpp>
+#include <array>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -24,6 +25,16 @@ struct ConfigOptions {
   void add_to(CLI::App& app, const std::string& default_scenario);
   /// Scenario defaults, then the TOML file, then each --set in order; validated.
   Config build() const;
+};
+
+/// --eps1-deg, --eps2-deg, --d-hat: the box of initial states (eps1(0), eps2(0), d_hat(0))
+/// of roa and prove, as MIN:MAX strings.
+struct StartBoxOptions {
+  std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0";
+  void add_to(CLI::App& app);
+  /// [lo, hi] of eps1, eps2 [rad] and d_hat [m]; a malformed range throws
+  /// std::invalid_argument naming its option (the caller checks the ends' order).
+  std::array<std::array<double, 2>, 3> parse() const;
 };
 
 /// Where the studies and plot scripts are: `override` if given; else, for an

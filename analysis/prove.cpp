@@ -32,30 +32,12 @@ namespace {
 
 struct ProveOptions {
   ConfigOptions config;
-  std::string eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", out = "prove.csv", trace, certificate;
+  StartBoxOptions box;
+  std::string out = "prove.csv", trace, certificate;
   double horizon = 300, h_max = 0.5, max_width = 4, after_touch = 5;
   int order = 8, depth = 6, threads = 1;
   bool ideal_sensing = false, resume = false;
 };
-
-std::array<double, 2> parse_range(const std::string& name, const std::string& s, double scale) {
-  const auto colon = s.find(':');
-  auto num = [&](const std::string& t) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(t, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != t.size()) throw std::invalid_argument(fmt::format("{} must be MIN:MAX numbers, got '{}'", name, s));
-    return v * scale;
-  };
-  if (colon == std::string::npos) throw std::invalid_argument(fmt::format("{} must be MIN:MAX, got '{}'", name, s));
-  const std::array<double, 2> r{num(s.substr(0, colon)), num(s.substr(colon + 1))};
-  if (!(r[0] <= r[1])) throw std::invalid_argument(fmt::format("{} range is reversed: '{}'", name, s));
-  return r;
-}
 
 /// Whether a partial file starts with these metadata lines around the two certified.* lines.
 void same_settings(const std::string& partial, const std::string& before_level, const std::string& after_level) {
@@ -133,12 +115,16 @@ int run_prove(const ProveOptions& o) {
   ro.threads = o.threads;
   ro.validate();
   verify::InitialBox root;
-  const double deg_to_rad = std::numbers::pi / 180;
-  const auto e1 = parse_range("--eps1-deg", o.eps1, deg_to_rad), e2 = parse_range("--eps2-deg", o.eps2, deg_to_rad),
-             dh = parse_range("--d-hat", o.d_hat, 1.0);
-  root.lo = {e1[0], e2[0], dh[0]};
-  root.hi = {e1[1], e2[1], dh[1]};
-  if (!(dh[0] > 0)) throw std::invalid_argument(fmt::format("--d-hat must be > 0, got '{}'", o.d_hat));
+  const auto ranges = o.box.parse();
+  const std::array<const char*, 3> names{"--eps1-deg", "--eps2-deg", "--d-hat"};
+  const std::array<const std::string*, 3> given{&o.box.eps1, &o.box.eps2, &o.box.d_hat};
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!(ranges[i][0] <= ranges[i][1]))
+      throw std::invalid_argument(fmt::format("{} range is reversed: '{}'", names[i], *given[i]));
+    root.lo[i] = ranges[i][0];
+    root.hi[i] = ranges[i][1];
+  }
+  if (!(root.lo[2] > 0)) throw std::invalid_argument(fmt::format("--d-hat must be > 0, got '{}'", o.box.d_hat));
   const verify::ReducedSeriesProblem problem(c.params);
   AtomicFile file(o.out);
   std::unique_ptr<AtomicFile> trace_file;
@@ -153,8 +139,8 @@ int run_prove(const ProveOptions& o) {
   // The output's metadata and column names, around the proven level's two lines; a partial
   // file for --resume must have been written with the same (checked before the c_lo proof).
   Metadata meta{{"comanip_version", version}, {"git_revision", git_revision}, {"command", "prove"},
-                {"scenario", c.scenario}, {"prove.eps1_deg", o.eps1}, {"prove.eps2_deg", o.eps2},
-                {"prove.d_hat", o.d_hat}, {"prove.horizon", fmt::format("{}", ro.horizon)},
+                {"scenario", c.scenario}, {"prove.eps1_deg", o.box.eps1}, {"prove.eps2_deg", o.box.eps2},
+                {"prove.d_hat", o.box.d_hat}, {"prove.horizon", fmt::format("{}", ro.horizon)},
                 {"prove.max_depth", std::to_string(ro.max_depth)}, {"prove.order", std::to_string(ro.integrator.order)},
                 {"prove.h_max", fmt::format("{}", ro.integrator.h_max)},
                 {"prove.max_width", fmt::format("{}", ro.max_width)},
@@ -271,9 +257,7 @@ std::function<int()> add_prove(CLI::App& app) {
   auto* sub = app.add_subcommand("prove", "prove the fates of boxes of initial states by validated integration");
   auto o = std::make_shared<ProveOptions>();
   o->config.add_to(*sub, "fig9");
-  sub->add_option("--eps1-deg", o->eps1, "eps1(0) range MIN:MAX [deg]")->capture_default_str();
-  sub->add_option("--eps2-deg", o->eps2, "eps2(0) range MIN:MAX [deg]")->capture_default_str();
-  sub->add_option("--d-hat", o->d_hat, "d_hat(0) range MIN:MAX [m]")->capture_default_str();
+  o->box.add_to(*sub);
   sub->add_option("--horizon", o->horizon, "longest validated integration per box [s]")->capture_default_str();
   sub->add_option("--depth", o->depth, "bisection depth limit")->capture_default_str();
   sub->add_option("--order", o->order, "Taylor order")->capture_default_str();

@@ -30,31 +30,14 @@ namespace {
 
 struct RoaOptions {
   ConfigOptions config;
-  std::string sampler = "sobol", eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", grid = "21,21,21", out = "roa.csv";
+  StartBoxOptions box;
+  std::string sampler = "sobol", grid = "21,21,21", out = "roa.csv";
   long samples = 4096;
   std::uint64_t seed = 1;
   double tol_eps_deg = 0.5, tol_d = 0.02;
   bool resume = false, no_stop = false, ideal_sensing = false, no_lanes = false;
   std::string certificate;  ///< where to write the proof of c_lo (empty: not written)
 };
-
-Range parse_range(const std::string& name, const std::string& s, double scale) {
-  const auto colon = s.find(':');
-  if (colon == std::string::npos) throw std::invalid_argument(fmt::format("{} must be MIN:MAX, got '{}'", name, s));
-  ConfigValue lo, hi;
-  auto num = [&](const std::string& t) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(t, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != t.size()) throw std::invalid_argument(fmt::format("{} must be MIN:MAX numbers, got '{}'", name, s));
-    return v * scale;
-  };
-  return {num(s.substr(0, colon)), num(s.substr(colon + 1))};
-}
 
 std::array<long, 3> parse_grid(const std::string& s) {
   std::array<long, 3> g{};
@@ -224,9 +207,10 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.n = o.samples;
   spec.grid = parse_grid(o.grid);
   spec.seed = o.seed;
-  spec.eps1 = parse_range("--eps1-deg", o.eps1, std::numbers::pi / 180);
-  spec.eps2 = parse_range("--eps2-deg", o.eps2, std::numbers::pi / 180);
-  spec.d_hat = parse_range("--d-hat", o.d_hat, 1.0);
+  const auto box = o.box.parse();
+  spec.eps1 = {box[0][0], box[0][1]};
+  spec.eps2 = {box[1][0], box[1][1]};
+  spec.d_hat = {box[2][0], box[2][1]};
   spec.tol_eps = rad(o.tol_eps_deg);
   spec.tol_d = o.tol_d;
   spec.stop_certified = !o.no_stop;
@@ -329,9 +313,7 @@ std::function<int()> add_roa(CLI::App& app) {
   sub->add_option("--samples", o->samples, "sample count for sobol and lhs")->capture_default_str();
   sub->add_option("--grid", o->grid, "grid sizes N1,N2,N3 (eps1, eps2, d_hat)")->capture_default_str();
   sub->add_option("--seed", o->seed, "seed of the sobol shift and the lhs permutations")->capture_default_str();
-  sub->add_option("--eps1-deg", o->eps1, "eps1(0) range MIN:MAX [deg]")->capture_default_str();
-  sub->add_option("--eps2-deg", o->eps2, "eps2(0) range MIN:MAX [deg]")->capture_default_str();
-  sub->add_option("--d-hat", o->d_hat, "d_hat(0) range MIN:MAX [m]")->capture_default_str();
+  o->box.add_to(*sub);
   sub->add_option("--tol-eps-deg", o->tol_eps_deg, "convergence tolerance on |eps_i| [deg]")->capture_default_str();
   sub->add_option("--tol-d", o->tol_d, "convergence tolerance on |d_hat - d| / d")->capture_default_str();
   sub->add_flag("--no-stop-certified", o->no_stop, "integrate to the horizon even inside the certified set");
