@@ -21,6 +21,9 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,6 +70,8 @@ struct ReachOptions {
   double after_touch = 5.0;   ///< after touching a set, integrate this much longer for a proof of failure [s]
   bool ideal_sensing = false; ///< the arms know eps: f = 0 is no singular set
   int max_depth = 6;          ///< bisection depth limit (prove_region)
+  bool record_chain = false;  ///< keep each proven box's enclosure chain (BoxOutcome::chain) for a certificate
+  int threads = 1;            ///< boxes proved in parallel (prove_region; the leaves do not depend on it)
   ValidatedOptions integrator;
   void validate() const;      ///< throws std::invalid_argument naming the field
 };
@@ -81,6 +86,9 @@ struct BoxOutcome {
   long steps = 0;       ///< accepted validated steps
   long rejected = 0;    ///< steps retried with h / 2
   double width_end = 0; ///< max component width of the last enclosure
+  /// With ReachOptions::record_chain and a proven fate: the initial set and every accepted step.
+  LohnerSet<3> start;
+  std::vector<StepEnclosure<3>> chain;
 };
 
 /// A box of initial states (eps1, eps2, d_hat) [rad, rad, m]: lo <= hi componentwise.
@@ -104,11 +112,36 @@ struct ProvenBox {
   BoxOutcome outcome;
 };
 
+/// The finished nodes of an interrupted bisection (comanip prove --resume), keyed by their
+/// path in the tree ('0' the lower half, '1' the upper; the root is ""): nullopt for a
+/// split node, else the leaf's outcome (without its chain). record, if set, is called
+/// under the lock for every node finished in this run (leaf null for a split node).
+struct RegionJournal {
+  std::map<std::string, std::optional<BoxOutcome>> known;
+  std::function<void(const std::string& path, const ProvenBox* leaf)> record;
+};
+
 /// Bisection: a box neither converging nor failing is split in half along its widest
 /// coordinate (relative to the root box) until options.max_depth; leaves in depth-first
-/// order (the same for every run). progress(leaves done, volume resolved fraction).
+/// order (the same for every run and thread count). progress(the leaves so far, in the
+/// order they finished) is called under a lock.
 std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
                                     const ReachOptions& options,
-                                    const std::function<void(const std::vector<ProvenBox>&)>& progress = {});
+                                    const std::function<void(const std::vector<ProvenBox>&)>& progress = {},
+                                    const RegionJournal* journal = nullptr);
+
+/// What a certificate of proven boxes records about the problem (reach_certificate.cpp).
+struct ReachCertificateInput {
+  const ReducedSeriesProblem* problem = nullptr;
+  ReachOptions options;
+  InitialBox root;
+  double c_lo = 0;
+  std::string level_certificate;  ///< the text of the c_lo certificate (verify/prover.hpp write_certificate)
+};
+
+/// Writes the certificate of proven boxes (docs/prove.md §5): every leaf with its fate,
+/// and for each proven leaf its enclosure chain in hex floats; comanip check re-verifies it
+/// (verify/reach_checker.hpp). The leaves need ReachOptions::record_chain.
+void write_reach_certificate(const ReachCertificateInput& in, const std::vector<ProvenBox>& leaves, std::ostream& out);
 
 }  // namespace comanip::verify
