@@ -81,6 +81,43 @@ TEST(Study, TrajectoryMetricsFindTheLastEntryIntoTheBand) {
   EXPECT_TRUE(std::isnan(trajectory_metrics(ramp(0.9), 0.9 * 1.5 * 1.5).at("t_2pct")));  // never in the band
 }
 
+// Two arms: the errors of arm 2 leave their bands last (d_hat at t = 3 s, eps at t = 2 s).
+Table narm_ramp(double d) {
+  Table t;
+  t.columns = {"t", "f_int", "V_w", "eps1", "d_hat1_err", "df1", "dft1", "eps2", "d_hat2_err", "df2", "dft2"};
+  for (int i = 0; i <= 5; ++i) {
+    const double e2 = i < 2 ? -0.1 : 0.001, dh2 = i < 3 ? 0.5 * d : -0.01 * d;
+    const double v = i == 4 ? 2.0 : 1.0 / (i + 1);  // rises by 1.75 from row 3 to row 4
+    for (double x : {double(i), 10.0 - i, v, 0.0, 0.0, 3.0, 4.0 - i, e2, dh2, -1.0, 0.0}) t.data.push_back(x);
+  }
+  return t;
+}
+
+TEST(Study, NArmMetricsTakeTheWorstArm) {
+  const double d = 0.5;
+  const auto m = narm_trajectory_metrics(narm_ramp(d), d);
+  EXPECT_EQ(m.at("arms"), 2.0);
+  EXPECT_EQ(m.at("t_2pct"), 3.0);
+  EXPECT_EQ(m.at("t_eps_1deg"), 2.0);
+  EXPECT_DOUBLE_EQ(m.at("eps_max_deg"), 0.1 * 180 / std::numbers::pi);
+  EXPECT_EQ(m.at("peak_df"), 5.0);  // |(3, 4)| at t = 0
+  EXPECT_DOUBLE_EQ(m.at("df_end"), std::sqrt(10.0));  // arm 1's |(3, -1)| at t = 5
+  EXPECT_DOUBLE_EQ(m.at("d_hat_err_end"), 0.01 * d);
+  EXPECT_EQ(m.at("f_int_max"), 10.0);
+  EXPECT_DOUBLE_EQ(m.at("V_w_max_rise"), 2.0 - 0.25);
+  EXPECT_TRUE(std::isnan(narm_trajectory_metrics(narm_ramp(d), 0.1 * d).at("t_2pct")));  // never in the band
+}
+
+TEST(Study, RunConfigTakesArmTables) {
+  const Study s = load_study((source / "studies" / "narm.toml").string());
+  ASSERT_EQ(s.runs.size(), 3u);
+  ASSERT_EQ(s.runs[0].config.narm.arms.size(), 2u);  // [[run.config.arm]] replaces the triangle's three arms
+  EXPECT_DOUBLE_EQ(s.runs[0].config.narm.arms[1].eps0, -5.0 * std::numbers::pi / 180);
+  EXPECT_EQ(s.runs[0].config.narm.arms[1].r[0], 0.2425);
+  EXPECT_EQ(s.runs[1].config.narm.arms.size(), 3u);
+  EXPECT_EQ(s.runs[2].config.narm.arms.size(), 4u);
+}
+
 TEST(Study, FillReplacesPlaceholdersAndNamesUnknownOnes) {
   StudyResult r;
   r.outputs.push_back(Output{});

@@ -62,6 +62,18 @@ bool get_bool(const Where& w, const toml::table& t, const std::string& key, bool
 void apply_config(const Where& w, Config& c, const toml::table& t, const std::string& prefix) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (key == "arm") {  // [[run.config.arm]]: the N-arm tables, through the config file parser
+      toml::table arms;
+      arms.insert("arm", node);
+      std::ostringstream text;
+      text << toml::toml_formatter(arms);
+      try {
+        apply_toml_string(c, text.str(), w.at(node));
+      } catch (const std::invalid_argument& e) {
+        fail(w, node, e.what());
+      }
+      continue;
+    }
     if (const auto* sub = node.as_table()) {
       apply_config(w, c, *sub, key);
       continue;
@@ -544,6 +556,59 @@ std::map<std::string, double> trajectory_metrics(const Table& t, double d) {
   return m;
 }
 
+std::map<std::string, double> narm_trajectory_metrics(const Table& t, double d) {
+  std::map<std::string, double> m;
+  const std::size_t n = t.rows();
+  if (n == 0) return m;
+  int arms = 0;
+  while (std::find(t.columns.begin(), t.columns.end(), fmt::format("eps{}", arms + 1)) != t.columns.end()) ++arms;
+  const std::size_t ct = t.column("t"), cint = t.column("f_int"), cv = t.column("V_w");
+  std::vector<std::size_t> eps, dhe, df, dft;
+  for (int i = 1; i <= arms; ++i) {
+    eps.push_back(t.column(fmt::format("eps{}", i)));
+    dhe.push_back(t.column(fmt::format("d_hat{}_err", i)));
+    df.push_back(t.column(fmt::format("df{}", i)));
+    dft.push_back(t.column(fmt::format("dft{}", i)));
+  }
+  const double t_end = t.at(n - 1, ct);
+  double t_2pct = nan, t_eps = nan, eps_max = 0, peak_df = 0, peak_int = 0, dh_end = 0, df_end = 0, v_rise = 0;
+  bool in_d = true, in_eps = true;
+  for (std::size_t r = n; r-- > 0;) {  // backwards: the last entry into the band
+    double e_row = 0, d_row = 0, f_row = 0;
+    for (int i = 0; i < arms; ++i) {
+      e_row = std::max(e_row, std::abs(t.at(r, eps[i])));
+      d_row = std::max(d_row, std::abs(t.at(r, dhe[i])));
+      f_row = std::max(f_row, std::hypot(t.at(r, df[i]), t.at(r, dft[i])));
+    }
+    if (r + 1 == n) {
+      dh_end = d_row;
+      df_end = f_row;
+    }
+    eps_max = std::max(eps_max, e_row);
+    peak_df = std::max(peak_df, f_row);
+    peak_int = std::max(peak_int, t.at(r, cint));
+    if (r > 0) v_rise = std::max(v_rise, t.at(r, cv) - t.at(r - 1, cv));
+    in_d = in_d && d_row <= 0.02 * d;
+    if (in_d) t_2pct = t.at(r, ct);
+    in_eps = in_eps && e_row <= rad(1.0);
+    if (in_eps) t_eps = t.at(r, ct);
+  }
+  m["arms"] = arms;
+  m["d"] = d;
+  m["t_end"] = t_end;
+  m["t_2pct"] = t_2pct;
+  m["t_eps_1deg"] = t_eps;
+  m["eps_max_deg"] = deg(eps_max);
+  m["d_hat_err_end"] = dh_end;
+  m["d_hat_err_pct_end"] = 100.0 * dh_end / d;
+  m["peak_df"] = peak_df;
+  m["df_end"] = df_end;
+  m["f_int_max"] = peak_int;
+  m["V_w_end"] = t.at(n - 1, cv);
+  m["V_w_max_rise"] = v_rise;
+  return m;
+}
+
 StudyResult evaluate(const Study& s) {
   StudyResult r;
   for (const auto& sw : s.sweeps) {
@@ -556,7 +621,9 @@ StudyResult evaluate(const Study& s) {
     Output& o = r.outputs.back();
     o.meta.insert(o.meta.begin() + 2, {"run", run.name});
     o.meta.insert(o.meta.begin() + 3, {"label", run.label});
-    r.metrics[run.name] = trajectory_metrics(o.table, run.config.params.plant.d);
+    r.metrics[run.name] = run.config.model == ModelKind::narm
+                              ? narm_trajectory_metrics(o.table, narm_params(run.config).d())
+                              : trajectory_metrics(o.table, run.config.params.plant.d);
     r.metrics[run.name]["wall_seconds"] = o.wall_seconds;
   }
   return r;

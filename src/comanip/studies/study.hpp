@@ -8,6 +8,7 @@
 //   title, order (position in the report), plot (script), report (markdown)
 //   [[run]]  name, label, scenario, kind = "simulate" | "experiment"
 //            [run.config]      same keys as `comanip simulate --config`
+//            [[run.config.arm]] the N-arm [[arm]] tables of a config file (docs/narm.md)
 //            [run.experiment]  ExperimentOptions fields (model/experiment.hpp)
 //   [[sweep]] name, label, eps1_deg, eps2_deg, f_d, k_p = [..], v_o_min, v_o_max, points
 //            f(v_o^d) from the closed form (23)/(24) and from FullModel's constraint solve
@@ -109,6 +110,14 @@ StudyResult evaluate(const Study& s);
 /// eps1_end_deg, eps2_end_deg, eps_max_deg, t_eps_1deg (both |eps_i| <= 1 deg from then on),
 /// f_end, f_max, f_min.
 std::map<std::string, double> trajectory_metrics(const Table& t, double d);
+
+/// Per-run metrics of an N-arm table (columns of `simulate --model narm`, d the model's scale):
+/// arms, t_end, t_2pct (every |d_hat_i - d| <= 2 % of d from then on; NaN: never), t_eps_1deg
+/// (every |eps_i| <= 1 deg from then on), eps_max_deg, d_hat_err_end = max_i |d_hat_i - d| at the end,
+/// peak_df = max over samples and arms of |(df_i, dft_i)| (the force error's norm in the arm's
+/// estimated frame), df_end (the same at the end), f_int_max, V_w_end, V_w_max_rise (the largest
+/// increase of V_w between consecutive samples, 0 if it never rises).
+std::map<std::string, double> narm_trajectory_metrics(const Table& t, double d);
 
 /// Replaces {output:metric} and {output:metric:fmt} (fmt a {fmt} spec such as .3f) and
 /// {output:status}; NaN prints "never". @throws std::invalid_argument for an unknown name.
