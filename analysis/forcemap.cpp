@@ -5,10 +5,12 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <memory>
+#include <numbers>
 #include <optional>
 
 #include "comanip/analysis/forcemap.hpp"
 #include "comanip/analysis/forcemap_config.hpp"
+#include "comanip/analysis/forcemap_narm.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/model/coordination.hpp"
 #include "comanip/model/geometry.hpp"
@@ -20,6 +22,7 @@ namespace {
 
 struct ForcemapOptions {
   ConfigOptions config;
+  std::string model;  ///< "" (the scenario's) | reduced | narm
   std::string eps1 = "-30:30:241", eps2 = "-30:30:241";  // deg
   std::vector<double> k_p1, k_p2;
   double kp_total = 0, kp_min_fraction = 0.01;
@@ -90,8 +93,56 @@ Metadata base_metadata(const Config& c, const ForceMapSpec& s, const ForcemapOpt
   return m;
 }
 
+/// --model narm: the N-arm model's forces over (eps_1, eps_2) at t = 0 (forcemap_narm.hpp).
+int run_forcemap_narm(const Config& c, const ForcemapOptions& o) {
+  const NArmParams np = narm_params(c);
+  const GridAxis e1 = parse_axis("--eps1-deg", o.eps1, std::numbers::pi / 180);
+  const GridAxis e2 = parse_axis("--eps2-deg", o.eps2, std::numbers::pi / 180);
+  if (static_cast<double>(e1.n) * static_cast<double>(e2.n) > o.max_points)
+    throw std::invalid_argument(fmt::format("--max-points: the grid has {} points, more than {}", e1.n * e2.n, o.max_points));
+  if (!o.k_p1.empty() || !o.k_p2.empty() || o.kp_total != 0)
+    throw std::invalid_argument("--kp1/--kp2/--kp-total: with --model narm the gains are the [[arm]] tables' k_p");
+  AtomicFile map_file(o.out);  // fail before any work
+  const Table t = narm_forcemap(np, e1, e2, 0.0);
+  Metadata m{{"comanip_version", version},
+             {"git_revision", git_revision},
+             {"command", "forcemap"},
+             {"scenario", c.scenario},
+             {"description", c.description},
+             {"forcemap.model", "narm"},
+             {"forcemap.arms", std::to_string(np.arms.size())},
+             {"narm.d", fmt::format("{}", np.d())},
+             {"forcemap.eps1_deg", o.eps1},
+             {"forcemap.eps2_deg", o.eps2},
+             {"forcemap.axes", "eps1 = arm 1's orientation error eps_1, eps2 = arm 2's eps_2; arms 3..N keep their "
+                               "configured eps_i(0), every arm its d_hat_i(0); desired motion at t = 0, object at phi_o0"},
+             {"forcemap.method", "the N-arm model's internal-force solve (Z^T B Z) lambda = -Z^T (a0 + B f_p) at each "
+                                 "point (docs/narm.md section 3); sampled on the grid, no closed form"},
+             {"forcemap.zeroset", "not computed for narm (zero sets, (45) and the gain split are the N = 2 closed forms)"},
+             {"sign_convention", "f{i} is the force the object exerts on sensor i; df{i}, dft{i} the force error along "
+                                 "and across arm i's axis in its estimated frame (docs/narm.md)"}};
+  for (const auto& [k, v, u] : describe(c)) {
+    m.emplace_back(k, v);
+    if (!u.empty()) m.emplace_back("unit." + k, u);
+  }
+  map_file.write(to_csv(m, t));
+  map_file.commit();
+  fmt::print(stderr, "comanip forcemap: N = {} arms, {} points -> {}\n", np.arms.size(), t.rows(), o.out);
+  return 0;
+}
+
 int run_forcemap(const ForcemapOptions& o) {
-  const Config c = o.config.build();
+  Config c = o.config.build();
+  if (!o.model.empty()) {
+    c.model = model_from_string(o.model);
+    if (c.model != ModelKind::reduced && c.model != ModelKind::narm)
+      throw std::invalid_argument(fmt::format("--model: forcemap maps reduced (closed form) or narm, got '{}'", o.model));
+  }
+  if (c.model == ModelKind::narm) {
+    if (o.plot) throw std::invalid_argument("--plot: studies/forcemap.py draws the two-arm map only");
+    c.validate();
+    return run_forcemap_narm(c, o);
+  }
   const ForceMapSpec s = forcemap_spec(c, o.eps1, o.eps2, o.k_p1, o.k_p2, o.max_points);
   const GainSplitRange split = gain_split_range(s, o.kp_total, o.kp_min_fraction);
   const double K = split.k_total;
@@ -219,6 +270,9 @@ std::function<int()> add_forcemap(CLI::App& app) {
   auto* sub = app.add_subcommand("forcemap", "interaction force and force errors over (eps1, eps2, k_p1, k_p2)");
   auto o = std::make_shared<ForcemapOptions>();
   o->config.add_to(*sub, "fig5");
+  sub->add_option("--model", o->model,
+                  "reduced (closed form, default) | narm: the N-arm model's forces over arm 1's and arm 2's orientation "
+                  "errors (eps_1, eps_2) at t = 0, arms 3..N at their configured eps_i(0); map only (docs/narm.md)");
   sub->add_option("--eps1-deg", o->eps1, "eps1 grid MIN:MAX:N in degrees")->capture_default_str();
   sub->add_option("--eps2-deg", o->eps2, "eps2 grid MIN:MAX:N in degrees")->capture_default_str();
   sub->add_option("--kp1", o->k_p1, "k_p1 values [m/(N s)], comma separated (default: force.k_p1)")->delimiter(',');

@@ -8,11 +8,13 @@
 #include <cstdio>
 #include <fmt/format.h>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <unistd.h>
 
 #include "comanip/analysis/progress.hpp"
 #include "comanip/analysis/roa.hpp"
+#include "comanip/analysis/roa_narm.hpp"
 #include "comanip/integrate/batch.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/model/geometry.hpp"
@@ -30,6 +32,7 @@ namespace {
 
 struct RoaOptions {
   ConfigOptions config;
+  std::string model;  ///< "" (the scenario's) | reduced | narm
   std::string sampler = "sobol", eps1 = "-80:80", eps2 = "-80:80", d_hat = "0.1:2.0", grid = "21,21,21", out = "roa.csv";
   long samples = 4096;
   std::uint64_t seed = 1;
@@ -96,6 +99,17 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
              {"certified.level_eps", fmt::format("{}", cert.level_eps)},
              {"certified.level_delta", fmt::format("{}", cert.level_delta)},
              {"certified.level_force_sampled", fmt::format("{}", cert.level_force)}, {"certified.refine", cert.refine}};
+  if (c.model == ModelKind::narm) {
+    const NArmParams np = narm_params(c);
+    m.emplace_back("roa.model", "narm");
+    m.emplace_back("roa.arms", std::to_string(np.arms.size()));
+    m.emplace_back("narm.d", fmt::format("{}", np.d()));
+    m.emplace_back("roa.axes", "eps1_deg = arm 1's eps_1(0), eps2_deg = arm 2's eps_2(0), d_hat = every arm's d_hat_i(0); "
+                               "arms 3..N keep their configured eps_i(0) (docs/narm.md section 6)");
+    m.emplace_back("roa.fates", "converged: every |eps_i| <= tol_eps and |d_hat_i - d| <= tol_d d from t_converge to the "
+                                "horizon; peak_df = max_i |(df_i, dft_i)|, peak_speed = max_i |v_i^r| over the samples; "
+                                "in_43 and in_certified are 0 (no such set for N arms)");
+  }
   for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
   std::string s;
   for (const auto& [k, v] : m) s += fmt::format("# {}: {}\n", k, v);
@@ -150,6 +164,17 @@ long resume_point(const std::string& partial, const std::string& head) {
 
 std::string summary_markdown(const RoaSummary& s, const CertifiedSet& cert, const Config& c) {
   auto pct = [](long a, long b) { return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0; };
+  if (c.model == ModelKind::narm) {
+    const NArmParams np = narm_params(c);
+    std::string md = fmt::format("# Region of attraction (sampled): {}, N = {} arms (d = {} m, k_delta = {}, sensing {})\n\n",
+                                 c.scenario, np.arms.size(), np.d(), np.adapt.k_delta, to_string(np.sensing));
+    md += "| fate | count | share |\n|---|---|---|\n";
+    for (int f = 0; f < 6; ++f)
+      md += fmt::format("| {} | {} | {:.2f} % |\n", to_string(static_cast<Fate>(f)), s.by_fate[f], pct(s.by_fate[f], s.total));
+    md += fmt::format("\n- samples: {}; converged: {} ({:.2f} %)\n", s.total, s.converged, pct(s.converged, s.total));
+    md += fmt::format("- certified set: {}\n", narm_no_certified_set);
+    return md;
+  }
   std::string md = fmt::format("# Region of attraction: {} (d = {} m, k_delta = {})\n\n", c.scenario, c.params.plant.d,
                                c.params.adapt.k_delta);
   md += "| fate | count | share |\n|---|---|---|\n";
@@ -218,7 +243,15 @@ struct Ranks {
 
 int run_roa_cmd(const RoaOptions& o) {
   const Ranks ranks;
-  const Config c = o.config.build();
+  Config c = o.config.build();
+  if (!o.model.empty()) {
+    c.model = model_from_string(o.model);
+    if (c.model != ModelKind::reduced && c.model != ModelKind::narm)
+      throw std::invalid_argument(fmt::format("--model: roa sweeps reduced or narm, got '{}'", o.model));
+  }
+  const bool narm = c.model == ModelKind::narm;
+  if (narm && o.ideal_sensing) c.narm.sensing = NArmSensing::exact;
+  c.validate();
   RoaSpec spec;
   spec.sampler = sampler_from_string(o.sampler.c_str());
   spec.n = o.samples;
@@ -233,10 +266,23 @@ int run_roa_cmd(const RoaOptions& o) {
   spec.ideal_sensing = o.ideal_sensing;
   spec.lanes = !o.no_lanes;
   spec.backend = c.backend;  // --set run.integrator=odeint (or dop853) for the fast path
-  RoaSweep sweep(c.params, c.integrator, spec);
-  const CertifiedSet& cert = sweep.certified();
+  std::optional<RoaSweep> reduced_sweep;
+  std::optional<NArmRoaSweep> narm_sweep;
+  CertifiedSet none;
+  none.method = narm_no_certified_set;
+  none.refine = "none: N-arm model";
+  if (narm) narm_sweep.emplace(narm_params(c), c.integrator, spec);
+  else reduced_sweep.emplace(c.params, c.integrator, spec);
+  const CertifiedSet& cert = narm ? none : reduced_sweep->certified();
+  auto run_chunk = [&](long start, long n) {
+    return narm ? narm_sweep->run_chunk(start, n) : reduced_sweep->run_chunk(start, n);
+  };
+  const bool lanes = !narm && reduced_sweep->lanes();
   const std::string head =
-      header(c, spec, cert, sweep.lanes() ? batch::kernel_name(batch::Kernel::best) : "off", o.certificate);
+      header(c, spec, cert,
+             lanes ? batch::kernel_name(batch::Kernel::best)
+                   : narm ? "off (N arms run on the scalar integrators; their lanes are issue 13)" : "off",
+             o.certificate);
   if (!o.certificate.empty() && ranks.rank == 0) {
     if (!cert.proof) throw std::invalid_argument(fmt::format("--certificate: no certified set to prove: {}", cert.method));
     std::ostringstream text;
@@ -246,15 +292,15 @@ int run_roa_cmd(const RoaOptions& o) {
     cf.commit();
   }
   const std::string partial = o.out + ".partial";
-  const long chunk = sweep.lanes() ? 4096 : 1024;  // the lanes drain at a chunk's end: fewer, longer chunks
-  const long total = sweep.size();
+  const long chunk = lanes ? 4096 : 1024;  // the lanes drain at a chunk's end: fewer, longer chunks
+  const long total = narm ? narm_sweep->size() : reduced_sweep->size();
   if (ranks.rank != 0) {  // compute this rank's chunks and hand them to rank 0
     const long first = ranks.broadcast(0);
     if (first < 0) return 2;
     for (long start = first, k = 0; start < total; start += chunk, ++k) {
       if (k % ranks.size != ranks.rank) continue;
       std::string text;
-      for (const RoaRow& r : sweep.run_chunk(start, chunk)) text += format_row(r);
+      for (const RoaRow& r : run_chunk(start, chunk)) text += format_row(r);
       ranks.send(text, static_cast<int>(k % 1000000));
     }
     return 0;
@@ -290,12 +336,16 @@ int run_roa_cmd(const RoaOptions& o) {
     ::fsync(::fileno(f));
     if (clock.due(done >= total)) fmt::print(stderr, "{}", roa_progress_line(done, first, total, clock.elapsed()));
   };
-  fmt::print(stderr, "comanip roa: {} samples ({}) on {} process(es), certified level (proved) c_lo = {:.10g}, starting at {}\n",
-             total, to_string(spec.sampler), ranks.size, cert.level, first);
+  if (narm)
+    fmt::print(stderr, "comanip roa: {} samples ({}) of N = {} arms on {} process(es), no certified set, starting at {}\n",
+               total, to_string(spec.sampler), narm_sweep->arms(), ranks.size, first);
+  else
+    fmt::print(stderr, "comanip roa: {} samples ({}) on {} process(es), certified level (proved) c_lo = {:.10g}, starting at {}\n",
+               total, to_string(spec.sampler), ranks.size, cert.level, first);
   for (long start = first, k = 0; start < total; start += chunk, ++k) {
     std::string text;
     if (k % ranks.size == 0) {
-      for (const RoaRow& r : sweep.run_chunk(start, chunk)) text += format_row(r);
+      for (const RoaRow& r : run_chunk(start, chunk)) text += format_row(r);
     } else {
       text = ranks.receive(static_cast<int>(k % ranks.size), static_cast<int>(k % 1000000));
     }
@@ -325,6 +375,10 @@ std::function<int()> add_roa(CLI::App& app) {
   auto* sub = app.add_subcommand("roa", "region-of-attraction sweep over initial states");
   auto o = std::make_shared<RoaOptions>();
   o->config.add_to(*sub, "fig8");
+  sub->add_option("--model", o->model,
+                  "reduced | narm (default: the scenario's). narm: the N-arm model on the scalar integrators; the axes "
+                  "are the estimate errors eps_1(0), eps_2(0) of arms 1, 2 and every arm's d_hat(0), arms 3..N keep "
+                  "their eps_i(0); no certified set (docs/narm.md)");
   sub->add_option("--sampler", o->sampler, "grid | sobol | lhs")->capture_default_str();
   sub->add_option("--samples", o->samples, "sample count for sobol and lhs")->capture_default_str();
   sub->add_option("--grid", o->grid, "grid sizes N1,N2,N3 (eps1, eps2, d_hat)")->capture_default_str();

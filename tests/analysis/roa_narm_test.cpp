@@ -1,0 +1,120 @@
+// The N-arm region-of-attraction sweep (analysis/roa_narm.hpp): each row's fate is
+// what the same start's `simulate --model narm` trajectory shows at its last sample,
+// rows do not depend on the thread count, and bad ranges name the field.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <omp.h>
+
+#include "comanip/analysis/roa_narm.hpp"
+#include "comanip/io/scenarios.hpp"
+#include "comanip/simulate.hpp"
+
+using namespace comanip;
+
+namespace {
+
+constexpr double deg = std::numbers::pi / 180;
+
+RoaSpec small_spec() {
+  RoaSpec s;
+  s.sampler = Sampler::sobol;
+  s.n = 8;
+  s.eps1 = {-40 * deg, 40 * deg};
+  s.eps2 = {-40 * deg, 40 * deg};
+  s.d_hat = {0.3, 1.0};
+  s.tol_eps = 0.5 * deg;
+  s.tol_d = 0.02;
+  return s;
+}
+
+Config triangle(double horizon) {
+  Config c = scenario("narm-triangle");
+  c.integrator.horizon = horizon;
+  return c;
+}
+
+// The classification against the simulate table of the same start (another route to the
+// same trajectory: the CLI's simulate path and its per-arm CSV columns).
+TEST(NArmRoa, FatesAgreeWithTheSimulatedTrajectory) {
+  const Config c = triangle(60.0);
+  const RoaSpec spec = small_spec();
+  const NArmRoaSweep sweep(narm_params(c), c.integrator, spec);
+  ASSERT_EQ(sweep.arms(), 3);
+  const auto rows = sweep.run_chunk(0, sweep.size());
+  ASSERT_EQ(rows.size(), 8u);
+  int converged = 0;
+  for (const RoaRow& r : rows) {
+    Config s = c;
+    s.narm.arms[0].eps0 = r.eps1;
+    s.narm.arms[1].eps0 = r.eps2;
+    for (auto& a : s.narm.arms) a.d_hat0 = r.d_hat;
+    const Simulation sim = simulate(s);
+    const Table& t = sim.table;
+    const std::size_t last = t.rows() - 1;
+    EXPECT_EQ(r.t_end, sim.t_end) << r.index;
+    if (sim.status != Status::completed) {
+      EXPECT_NE(r.fate, Fate::converged) << r.index;
+      continue;
+    }
+    bool inside = true;
+    double peak = 0;
+    for (int i = 1; i <= 3; ++i) {
+      inside = inside && std::abs(t.at(last, t.column("eps" + std::to_string(i)))) <= spec.tol_eps &&
+               std::abs(t.at(last, t.column("d_hat" + std::to_string(i) + "_err"))) <= spec.tol_d * 0.485;
+      for (std::size_t k = 0; k <= last; ++k)
+        peak = std::max(peak, std::hypot(t.at(k, t.column("df" + std::to_string(i))),
+                                         t.at(k, t.column("dft" + std::to_string(i)))));
+    }
+    EXPECT_EQ(r.fate, inside ? Fate::converged : Fate::undecided) << r.index;
+    EXPECT_DOUBLE_EQ(r.peak_df, peak) << r.index;  // the same samples, the same arithmetic
+    EXPECT_FALSE(r.in_43 || r.in_certified);
+    converged += r.fate == Fate::converged;
+  }
+  EXPECT_GT(converged, 0);  // the sweep is not vacuous: some starts converge within 60 s
+}
+
+TEST(NArmRoa, ShortHorizonIsUndecidedNotConverged) {
+  const Config c = triangle(2.0);
+  const NArmRoaSweep sweep(narm_params(c), c.integrator, small_spec());
+  const RoaRow r = sweep.classify(0, 30 * deg, -20 * deg, 0.7);
+  EXPECT_EQ(r.fate, Fate::undecided);
+  EXPECT_TRUE(std::isnan(r.t_converge));
+  EXPECT_EQ(r.t_end, 2.0);
+}
+
+TEST(NArmRoa, RowsDoNotDependOnTheThreadCount) {
+  const Config c = triangle(20.0);
+  const NArmRoaSweep sweep(narm_params(c), c.integrator, small_spec());
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto a = sweep.run_chunk(0, sweep.size());
+  omp_set_num_threads(std::max(2, threads));
+  const auto b = sweep.run_chunk(0, sweep.size());
+  omp_set_num_threads(threads);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].fate, b[i].fate);
+    EXPECT_EQ(a[i].t_end, b[i].t_end);
+    EXPECT_EQ(a[i].peak_df, b[i].peak_df);
+    EXPECT_EQ(a[i].peak_speed, b[i].peak_speed);
+  }
+}
+
+TEST(NArmRoa, BadRangesNameTheField) {
+  const Config c = triangle(20.0);
+  RoaSpec s = small_spec();
+  s.eps1 = {-95 * deg, 10 * deg};  // beyond (44)'s domain: arm 1's eps_1(0)
+  try {
+    NArmRoaSweep(narm_params(c), c.integrator, s);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("arm[1].eps0_deg"), std::string::npos) << e.what();
+  }
+  s = small_spec();
+  s.d_hat = {0.0, 1.0};
+  EXPECT_THROW(NArmRoaSweep(narm_params(c), c.integrator, s), std::invalid_argument);
+}
+
+}  // namespace
