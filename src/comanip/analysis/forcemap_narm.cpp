@@ -1,6 +1,5 @@
 #include "comanip/analysis/forcemap_narm.hpp"
 
-#include <Eigen/LU>  // inverse() in NArmModel's constructor: model/narm.hpp includes only Core and SVD
 #include <fmt/format.h>
 #include <cmath>
 #include <numbers>

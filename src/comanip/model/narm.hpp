@@ -20,6 +20,7 @@
 // (the grasp forces g_i = -f_i on the object satisfy G g = -w_ext).
 // The right-hand side is a template over the number type T with no branch on the state.
 #include <Eigen/Core>
+#include <Eigen/LU>  // inverse()
 #include <Eigen/SVD>
 #include <array>
 #include <cmath>
