@@ -12,7 +12,7 @@
 
 #include "comanip/analysis/roa.hpp"
 #include "comanip/analysis/sampling.hpp"
-#include "comanip/integrate/batch_problem.hpp"
+#include "comanip/model/reduced_lanes.hpp"
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/io/scenarios.hpp"
 #include "comanip/model/end_effector.hpp"

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The per-ISA lanes (src/comanip/integrate/batch_avx2.cpp, batch_avx512.cpp)
+# The per-ISA lanes (every *_avx2.cpp and *_avx512.cpp, e.g.
+# src/comanip/model/reduced_lanes_avx2.cpp, reduced_lanes_avx512.cpp)
 # must share no function with code compiled for plain x86-64 (batch.hpp): their
 # objects may define only their own namespace's strong functions, no weak
 # (inline or template) function the linker could pick for everyone.
@@ -11,12 +12,12 @@ for arg in "$@"; do
   IFS=';' read -ra objs <<<"$arg"
   for o in "${objs[@]}"; do
     case "$o" in
-      *batch_avx2.cpp.o | *batch_avx512.cpp.o) ;;
+      *_avx2.cpp.o | *_avx512.cpp.o) ;;
       *) continue ;;
     esac
     found=$((found + 1))
     isa=$(basename "$o" .cpp.o)
-    isa=${isa#batch_}
+    isa=${isa##*_}
     # defined, non-local functions: T (strong), W (weak), i (indirect); data (D, B, R, V, u) is ISA-independent
     bad=$(nm -C --defined-only "$o" | awk -v ns="comanip::batch::$isa::" '
       $2 == "W" || $2 == "i" { print; next }

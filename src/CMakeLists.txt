@@ -13,11 +13,11 @@ target_link_libraries(comanip
          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunnonlinsolfixedpoint_shared
   PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_mpfi $<BUILD_INTERFACE:comanip_warnings>)
-# The SIMD lanes (integrate/batch.hpp): AVX2 + FMA, and AVX-512, in these files
+# The SIMD lanes (integrate/batch.hpp, model/reduced_lanes.hpp): AVX2 + FMA, and AVX-512, in these files
 # only, chosen at run time by batch::best_kernel(); pow from glibc's libmvec.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  set_source_files_properties(comanip/integrate/batch_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-  set_source_files_properties(comanip/integrate/batch_avx512.cpp PROPERTIES
+  set_source_files_properties(comanip/model/reduced_lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(comanip/model/reduced_lanes_avx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl")
   target_link_libraries(comanip PRIVATE mvec)
 endif()

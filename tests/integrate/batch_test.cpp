@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "comanip/integrate/batch.hpp"
-#include "comanip/integrate/batch_problem.hpp"
+#include "comanip/model/reduced_lanes.hpp"
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/io/scenarios.hpp"
 #include "comanip/model/reduced.hpp"

@@ -13,7 +13,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "comanip/integrate/batch_problem.hpp"
+#include "comanip/model/reduced_lanes.hpp"
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"

@@ -34,7 +34,7 @@
 #include <vector>
 
 #include "comanip/analysis/sampling.hpp"
-#include "comanip/integrate/batch.hpp"
+#include "comanip/model/reduced_lanes.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/model/parameters.hpp"
 

@@ -5,11 +5,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "comanip/integrate/batch_problem.hpp"
-#include "comanip/model/events.hpp"
+#include "comanip/integrate/batch_numerics.hpp"
 
-namespace comanip {
-namespace batch {
+namespace comanip::batch {
 
 Kernel best_kernel() {
 #if defined(__x86_64__)
@@ -30,7 +28,6 @@ const char* kernel_name(Kernel k) {
 
 bool available() { return best_kernel() != Kernel::none; }
 
-namespace {
 Kernel runnable(Kernel k) {
   const Kernel best = best_kernel();
   if (k == Kernel::best) k = best;
@@ -39,106 +36,28 @@ Kernel runnable(Kernel k) {
                                             kernel_name(best)));
   return k;
 }
-}  // namespace
 
-void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done, Kernel k) {
-  if (runnable(k) == Kernel::avx512) avx512::integrate(p, ctx, next, observe, done);
-  else avx2::integrate(p, ctx, next, observe, done);
-}
-
-void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done, Kernel k) {
-  struct Array {
-    const double* x0;
-    long n, next;
-    void* ctx;
-    Observe observe;
-    Done done;
-  } a{x0, n, 0, ctx, observe, done};
-  auto next = [](void* c, double* x) -> long {
-    auto* a = static_cast<Array*>(c);
-    if (a->next >= a->n) return -1;
-    std::copy(a->x0 + 4 * a->next, a->x0 + 4 * a->next + 4, x);
-    return a->next++;
-  };
-  auto obs = [](void* c, long i, double t, const double* x, const double* aux) {
-    auto* a = static_cast<Array*>(c);
-    a->observe(a->ctx, i, t, x, aux);
-  };
-  auto fin = [](void* c, long i, const Outcome& o) {
-    auto* a = static_cast<Array*>(c);
-    a->done(a->ctx, i, o);
-  };
-  integrate(p, &a, next, obs, fin, k);
-}
-
-void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k) {
-  if (runnable(k) == Kernel::avx512) avx512::rhs(p, t, x, dx, n);
-  else avx2::rhs(p, t, x, dx, n);
-}
-
-void sincos(const double* x, double* s, double* c, long n, Kernel k) {
-  if (runnable(k) == Kernel::avx512) avx512::sincos(x, s, c, n);
-  else avx2::sincos(x, s, c, n);
-}
-
-void sincos_near(const double* a, const double* x, double* s, double* c, long n, Kernel k) {
-  if (runnable(k) == Kernel::avx512) avx512::sincos_near(a, x, s, c, n);
-  else avx2::sincos_near(a, x, s, c, n);
-}
-
-}  // namespace batch
-
-namespace {
-batch::SignalSpec spec(const Signal& s) {
-  batch::SignalSpec r{};
-  r.kind = s.kind == Signal::Kind::sinusoid ? 1 : s.kind == Signal::Kind::step ? 2 : 0;
-  r.value = s.value;
-  r.amplitude = s.amplitude;
-  r.omega = s.omega;
-  r.phase = s.phase;
-  r.t_step = s.t_step;
-  return r;
-}
-}  // namespace
-
-std::optional<batch::Problem> batch_problem(const ModelParams& p, const IntegratorOptions& opt, Backend backend,
-                                            double level, bool ideal_sensing) {
-  if (!batch::available() || backend == Backend::cvode || p.motion.v_o.kind == Signal::Kind::custom ||
-      p.motion.phi_dot.kind == Signal::Kind::custom)
-    return std::nullopt;
-  batch::Problem b{};
-  b.method = backend == Backend::dop853 ? batch::Method::dop853 : batch::Method::dopri5;
-  b.delta = 1.0 / p.plant.d;
-  b.k_p1 = p.force.k_p1;
-  b.k_p2 = p.force.k_p2;
-  b.f_d = p.force.f_d;
-  b.psi_printed = p.variants.psi == Variants::Psi::printed;
-  b.adapt_enabled = p.adapt.enabled;
-  b.k_eps1 = p.adapt.k_eps1;
-  b.k_eps2 = p.adapt.k_eps2;
-  b.k_delta = p.adapt.k_delta;
-  b.t_on = p.adapt.t_on;
-  b.t_off = p.adapt.t_off;
-  b.v_o = spec(p.motion.v_o);
-  b.phi_dot = spec(p.motion.phi_dot);
-  b.level = level;
-  b.ideal_sensing = ideal_sensing;
-  b.rtol = opt.rtol;
-  b.atol = opt.atol;
-  b.horizon = opt.horizon;
-  b.dt_out = opt.dt_out;
-  b.max_steps = opt.max_steps;
+std::optional<Numerics> numerics(const IntegratorOptions& opt, Backend b, std::span<const double> breakpoints) {
+  if (!available() || b == Backend::cvode) return std::nullopt;
+  Numerics n{};
+  n.method = b == Backend::dop853 ? Method::dop853 : Method::dopri5;
+  n.scan_always = false;
+  n.rtol = opt.rtol;
+  n.atol = opt.atol;
+  n.horizon = opt.horizon;
+  n.dt_out = opt.dt_out;
+  n.max_steps = opt.max_steps;
   // the segment ends of run() (integrate.hpp): breakpoints in (0, T), sorted, then T
   std::vector<double> stops;
-  for (double t : breakpoints(p))
+  for (double t : breakpoints)
     if (t > 0 && t < opt.horizon) stops.push_back(t);
   std::sort(stops.begin(), stops.end());
   stops.erase(std::unique(stops.begin(), stops.end()), stops.end());
   stops.push_back(opt.horizon);
-  if (stops.size() > std::size(b.stops)) return std::nullopt;
-  std::copy(stops.begin(), stops.end(), b.stops);
-  b.n_stops = static_cast<int>(stops.size());
-  return b;
+  if (stops.size() > std::size(n.stops)) return std::nullopt;
+  std::copy(stops.begin(), stops.end(), n.stops);
+  n.n_stops = static_cast<int>(stops.size());
+  return n;
 }
 
-}  // namespace comanip
+}  // namespace comanip::batch

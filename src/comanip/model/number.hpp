@@ -13,7 +13,7 @@
 // The primary template is that for double and for any type with the arithmetic
 // operators (an interval type with a bool condition, Eigen's scalars). A number
 // type specialises it to change how the formulas run, not what they are: the
-// SIMD lanes (integrate/lane_number.hpp) blend both branches per lane under a
+// SIMD lanes (model/reduced_lanes_kernel.hpp) blend both branches per lane under a
 // mask and divide once, multiplying by 1/D (one division instead of three per
 // right-hand side); an interval type would hull both branches where the
 // condition is undecided.

@@ -1,7 +1,7 @@
 #pragma once
 // The reduced closed loop (33)-(39) and its events over a number type T, for
 // ReducedModel (reduced.hpp: double, one time per call) and the SIMD lanes
-// (integrate/batch_kernel.hpp: one time per lane, the adaptive law's switch a
+// (model/reduced_lanes_kernel.hpp: one time per lane, the adaptive law's switch a
 // lane mask). Branches on the state or time go through NumberOps<T>::select
 // (number.hpp), so a bool takes one branch and a lane mask blends both.
 #include "comanip/model/coordination.hpp"

@@ -1,263 +1,46 @@
-// The lanes of batch.hpp: Dormand-Prince 5(4) or DOP853 on W trajectories per
-// SIMD register. Included once per instruction set by batch_avx2.cpp (W = 4) and
-// batch_avx512.cpp (W = 8), each compiled for its own (src/CMakeLists.txt), with
-//   COMANIP_LANE_WIDTH  W
-//   COMANIP_LANE_NS     the namespace of that TU's integrate() and sincos()
-// Shares no function with code for plain x86-64 (see batch.hpp): the model's
-// closed forms (model/reduced_terms.hpp, model/lyapunov.hpp) are templates
-// instantiated here on this TU's own register type V only, with
-// NumberOps<V> (masks and one reciprocal) specialised below.
+#pragma once
+// The lanes' method and driver (integrate/batch.hpp): Dormand-Prince 5(4) or
+// DOP853 on W trajectories per SIMD register, for any model with the interface
+// below. Included by a model's kernel TU, once per instruction set, after
+// lane_simd.hpp (COMANIP_LANE_WIDTH, COMANIP_LANE_NS); Runner<Model> is then a
+// template in that TU's unnamed namespace, so nothing is shared between ISAs.
+//
+// Per lane this is the algorithm of OdeintStepper or Dop853Stepper driven by
+// run() (explicit_rk.hpp, odeint.hpp, dop853.hpp, integrate.hpp): the same
+// tableau, error test, step-size rule, dense output, breakpoint restarts
+// (Numerics::stops), output grid, event scan at the step's end and n_scan = 3
+// interior points, Illinois root location, and underflow-at-a-root events.
+//
+// A lanes model (docs/architecture.md, "How to add a model to the lanes") is a
+// type M with
+//   static constexpr int N, NE, NA, NB, n_aux;  states, events, values kept with
+//                       the events (Ev::a), the leading components the screen's
+//                       boxes cover (the ones f and the events depend on), and
+//                       values per observed point (Observe's aux)
+//   static constexpr bool has_screen;           whether screen()/fbound() may skip work
+//   using S = Vec<N>; using G = Ev<NE, NA>; using Box = Vec<N>;
+//   struct Ref;                                  what a step's start hands its stages
+//   void eval(V t, const S& x, S& dx, G* g, const Ref* ref) const
+//                       the right-hand side at (t, x) per lane and, if g, the
+//                       events (and Ev::a) there; ref: the step's start, or null
+//   Ref reference(const S& x, const G& g) const  the Ref of a step from (x, its events)
+//   void idle(double* x) const                  a harmless state for idle lanes (finite, cheap)
+//   void aux(const G& g, int l, double* aux) const   lane l's Observe values
+//   M screen(const G& g0, const S& x0, V t, V h, const Box& r) const
+//                       lanes for which no event can change sign anywhere in the
+//                       box x0 +- r during [t, t + h] (a sufficient condition:
+//                       a wrong "yes" would skip a sign change; M{} is always sound)
+//   Box fbound(const G& g0, const S& x0, V t, V h, const Box& r) const
+//                       upper bounds on |f_i|, i < NB, over that box (DOP853's screen)
+// eval() is the model's closed forms instantiated on V (with NumberOps<V>
+// specialised in the model's kernel header); nothing in a model needs to know
+// the method.
 #include "comanip/integrate/batch.hpp"
 #include "comanip/integrate/dop853_tableau.hpp"
 #include "comanip/integrate/illinois.hpp"
-#include "comanip/model/lyapunov.hpp"
-#include "comanip/model/reduced_terms.hpp"
-
-#if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
-#include <immintrin.h>
-
-// glibc's libmvec, AVX2 variants (x86-64 vector function ABI, <= 4 ulp): pow,
-// and sin and cos beyond the range of vsincos below.
-extern "C" __m256d _ZGVdN4v_sin(__m256d);
-extern "C" __m256d _ZGVdN4v_cos(__m256d);
-extern "C" __m256d _ZGVdN4vv_pow(__m256d, __m256d);
 
 namespace comanip::batch::COMANIP_LANE_NS {
 namespace {
-
-constexpr int W = COMANIP_LANE_WIDTH;  ///< lanes: doubles per register
-typedef double V __attribute__((vector_size(8 * W)));
-typedef long long M __attribute__((vector_size(8 * W)));  ///< lane mask: all ones or zero per lane
-/// A comparison's result as a mask (GCC and clang name its element type differently).
-template <class C>
-M mask(C c) {
-  return (M)c;
-}
-
-V splat(double a) {
-  V r;
-  for (int l = 0; l < W; ++l) r[l] = a;
-  return r;
-}
-/// libmvec's 4-lane function f on every 4 lanes of x (and y).
-template <class F>
-V by4(F f, V x, V y = V{}) {
-  V r;
-  for (int j = 0; j < W; j += 4) {
-    __m256d a, b;
-    __builtin_memcpy(&a, reinterpret_cast<const double*>(&x) + j, sizeof a);
-    __builtin_memcpy(&b, reinterpret_cast<const double*>(&y) + j, sizeof b);
-    const __m256d c = f(a, b);
-    __builtin_memcpy(reinterpret_cast<double*>(&r) + j, &c, sizeof c);
-  }
-  return r;
-}
-V vsqrt(V x) {
-  return by4([](__m256d a, __m256d) { return _mm256_sqrt_pd(a); }, x);
-}
-#ifdef __AVX512F__
-extern "C" __m512d _ZGVeN8vv_pow(__m512d, __m512d);
-V vpow(V x, V y) { return (V)_ZGVeN8vv_pow((__m512d)x, (__m512d)y); }
-#else
-V vpow(V x, V y) {
-  return by4([](__m256d a, __m256d b) { return _ZGVdN4vv_pow(a, b); }, x, y);
-}
-#endif
-template <class C>
-V sel(C c, V a, V b) {
-  const M m = mask(c);
-  return (V)(((M)a & m) | ((M)b & ~m));
-}
-V vabs(V x) { return (V)((M)x & (M{} + 0x7fffffffffffffffLL)); }
-V vmin(V a, V b) { return sel(b < a, b, a); }  // std::min(a, b)
-V vmax(V a, V b) { return sel(a < b, b, a); }  // std::max(a, b)
-M is_finite(V x) { return mask(vabs(x) < splat(__builtin_inf())); }  // false for NaN and inf
-/// Some lane of m set (its sign bits, as masks are all ones or zero).
-bool any(M m) {
-#if COMANIP_LANE_WIDTH == 8 && defined(__AVX512DQ__)
-  return _mm512_movepi64_mask((__m512i)m) != 0;
-#elif COMANIP_LANE_WIDTH == 4
-  return _mm256_movemask_pd((__m256d)m) != 0;
-#else
-  for (int l = 0; l < W; ++l)
-    if (m[l]) return true;
-  return false;
-#endif
-}
-
-/// sin and cos of every lane, |error| <= 1 ulp of 1 for |x| <= 1e5 (tests/integrate/batch_test.cpp).
-/// x = k pi/2 + r with |r| <= pi/4 (Cody-Waite in three parts, exact by FMA for
-/// |k| < 2^26), then Taylor polynomials to x^15 and x^16 on r (truncation
-/// < 7e-17 at pi/4) and the quadrant k mod 4. Lanes with |x| > 1e5 (no angle
-/// of this model; a diverging stage may produce one) take libmvec's values.
-[[gnu::always_inline]] inline void vsincos(V x, V& s, V& c) {
-  constexpr double two_over_pi = 0.6366197723675814, p1 = 1.5707963267948966, p2 = 6.123233995736766e-17,
-                   p3 = -1.4973849048591698e-33, magic = 6755399441055744.0;  // 1.5 * 2^52
-  const V kd = x * two_over_pi + magic;  // round to nearest: k sits in the low mantissa bits
-  const M q = (M)kd;
-  const V k = kd - magic;
-  V r = x - k * p1;  // contracted to FMAs
-  r = r - k * p2;
-  r = r - k * p3;
-  const V r2 = r * r;
-  V ps = splat(1.0 / 1307674368000.0);  // sin: r - r^3/3! + ... - r^15/15!
-  ps = ps * r2 - 1.0 / 6227020800.0;
-  ps = ps * r2 + 1.0 / 39916800.0;
-  ps = ps * r2 - 1.0 / 362880.0;
-  ps = ps * r2 + 1.0 / 5040.0;
-  ps = ps * r2 - 1.0 / 120.0;
-  ps = ps * r2 + 1.0 / 6.0;
-  const V sr = r - r * r2 * ps;
-  V pc = splat(1.0 / 20922789888000.0);  // cos: 1 - r^2/2! + ... + r^16/16!
-  pc = pc * r2 - 1.0 / 87178291200.0;
-  pc = pc * r2 + 1.0 / 479001600.0;
-  pc = pc * r2 - 1.0 / 3628800.0;
-  pc = pc * r2 + 1.0 / 40320.0;
-  pc = pc * r2 - 1.0 / 720.0;
-  pc = pc * r2 + 1.0 / 24.0;
-  pc = pc * r2 - 0.5;
-  const V cr = 1.0 + r2 * pc;
-  const M odd = (q & 1) != 0;
-  const V sin_abs = sel(odd, cr, sr), cos_abs = sel(odd, sr, cr);
-  const M sign_s = (q & 2) << 62, sign_c = ((q + 1) & 2) << 62;  // the sign bit where negated
-  s = (V)((M)sin_abs ^ sign_s);
-  c = (V)((M)cos_abs ^ sign_c);
-  const M big = mask(vabs(x) > 1e5);
-  if (any(big)) {
-    s = sel(big, by4([](__m256d a, __m256d) { return _ZGVdN4v_sin(a); }, x), s);
-    c = sel(big, by4([](__m256d a, __m256d) { return _ZGVdN4v_cos(a); }, x), c);
-  }
-}
-}  // namespace
-}  // namespace comanip::batch::COMANIP_LANE_NS
-
-namespace comanip {
-/// The model's closed forms on lanes: a condition is a lane mask and both
-/// branches are blended; the division by D is one reciprocal per instant.
-template <>
-struct NumberOps<batch::COMANIP_LANE_NS::V> {
-  using V = batch::COMANIP_LANE_NS::V;
-  using M = batch::COMANIP_LANE_NS::M;
-  COMANIP_CLOSED_FORM static V constant(double c) { return batch::COMANIP_LANE_NS::splat(c); }
-  COMANIP_CLOSED_FORM static V lift(V v) { return v; }
-  COMANIP_CLOSED_FORM static V lift(double c) { return constant(c); }
-  template <class A, class B>
-  COMANIP_CLOSED_FORM static V select(M on, A&& a, B&& b) {
-    return batch::COMANIP_LANE_NS::sel(on, lift(a()), lift(b()));
-  }
-  struct Quotient {
-    V inv;
-    COMANIP_CLOSED_FORM V operator()(V x) const { return x * inv; }
-  };
-  COMANIP_CLOSED_FORM static Quotient over(V D) { return {1.0 / D}; }
-};
-}  // namespace comanip
-
-namespace comanip::batch::COMANIP_LANE_NS {
-namespace {
-
-// ---- the reduced closed loop on lanes: the model's (17), (33)-(39) and RoaModel's events
-
-constexpr int N = 4;       ///< state: eps1, eps2, delta_hat, phi_o
-constexpr int NE = 5;      ///< events: cos eps1, cos eps2, delta_hat, f, V_w - c*
-struct S {
-  V v[N];
-};
-struct G {
-  V v[NE];
-  V s1, s2;     ///< sin eps1, sin eps2 there (for the event screen)
-  V phid, vo;   ///< phi_dot^d and v_o^d there (for the event screen)
-};
-
-[[gnu::always_inline]] inline V signal(const SignalSpec& s, V t) {
-  switch (s.kind) {
-    case 1: {
-      V sn, cs;
-      vsincos(s.omega * t + s.phase, sn, cs);
-      return s.value + s.amplitude * sn;
-    }
-    case 2: return sel(t < s.t_step, splat(s.value), splat(s.value + s.amplitude));
-    default: return splat(s.value);
-  }
-}
-
-/// The angles at a step's start and their sines and cosines: within the step
-/// the stages' sin and cos follow from them (near_sincos).
-struct Ref {
-  V e1, e2, c1, s1, c2, s2;
-};
-
-/// sin and cos of x = a + d from those of a when every lane has |d| <= 1/16:
-/// sin a + (sin a (cos d - 1) + cos a sin d) and cos a + (cos a (cos d - 1) -
-/// sin a sin d), with Taylor polynomials of sin d to d^9 and cos d - 1 to d^8
-/// (truncation < 4e-19); within 2.3e-16 of libm (LaneTrig.NearSinCosAgreeWithLibm).
-/// Otherwise vsincos(x).
-[[gnu::always_inline]] inline void near_sincos(V x, V a, V sa, V ca, V& s, V& c) {
-  const V d = x - a;
-  const V d2 = d * d;
-  const V sd = d + d * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880))));
-  const V cd1 = d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
-  s = sa + (sa * cd1 + ca * sd);
-  c = ca + (ca * cd1 - sa * sd);
-  const M far = ~mask(vabs(d) <= 0.0625);  // per lane, so that lanes never mix (and NaN takes the full path)
-  if (any(far)) {
-    V sf, cf;
-    vsincos(x, sf, cf);
-    s = sel(far, sf, s);
-    c = sel(far, cf, c);
-  }
-}
-
-/// The model's parameters as its closed forms take them, built once per run.
-struct Model {
-  const Problem& p;
-  ForceControl fc;
-  Adaptation adapt;
-  Variants::Psi psi;
-  explicit Model(const Problem& q)
-      : p(q),
-        fc{q.k_p1, q.k_p2, q.f_d},
-        adapt{q.adapt_enabled, q.k_eps1, q.k_eps2, q.k_delta, q.t_on, q.t_off},
-        psi(q.psi_printed ? Variants::Psi::printed : Variants::Psi::derived) {}
-};
-
-/// Right-hand side at (t, x) (t already the left limit at a segment's end) and,
-/// if g is given, the events there: one sin and cos per angle for both, from
-/// those at the step's start if ref is given (near_sincos).
-[[gnu::always_inline]] inline void eval(const Model& m, V t, const S& x, S& dx, G* g, const Ref* ref = nullptr) {
-  const Problem& p = m.p;
-  const V phid = signal(p.phi_dot, t), vo = signal(p.v_o, t);
-  V c1, s1, c2, s2;
-  if (ref) {
-    near_sincos(x.v[0], ref->e1, ref->s1, ref->c1, s1, c1);
-    near_sincos(x.v[1], ref->e2, ref->s2, ref->c2, s2, c2);
-  } else {
-    vsincos(x.v[0], s1, c1);
-    vsincos(x.v[1], s2, c2);
-  }
-  const Trig<V> tr{c1, s1, c2, s2};
-  const Errors<V, V> e = reduced_errors(x.v[0], x.v[1], x.v[2], phid, vo);
-  const ForceControl& fc = m.fc;
-  const V D = denominator(tr, fc);
-  const auto over_D = NumberOps<V>::over(D);  // one 1/D for (24), (34) and (35)
-  const V ps = psi(tr, e, fc, m.psi, over_D);
-  const M on = p.adapt_enabled ? mask(t >= p.t_on) & mask(t < p.t_off) : M{};  // Adaptation::active per lane
-  const ReducedRates<V> r = reduced_rates(x.v[0], x.v[1], x.v[2], ps, phid, p.delta, m.adapt, on);
-  dx.v[0] = r.eps1;
-  dx.v[1] = r.eps2;
-  dx.v[2] = r.delta_hat;
-  dx.v[3] = r.phi_o;
-  if (!g) return;
-  g->s1 = s1;
-  g->s2 = s2;
-  g->phid = phid;
-  g->vo = vo;
-  // RoaModel's events (analysis/roa.cpp): ClosedLoopEvents' with f = 1 under ideal sensing, then V_w - c*
-  closed_loop_events(tr, x.v[2], on, [&] { return force_terms(tr, e, fc, Variants::Force::derived, D, over_D).f; },
-                     g->v);
-  if (p.ideal_sensing) g->v[3] = splat(1.0);
-  g->v[4] = level_event(x.v[0], x.v[1], x.v[2], p.delta, p.k_delta, p.level, on);
-}
 
 // ---- Dormand-Prince 5(4): tableau, error weights (b - b*), dense output
 
@@ -304,7 +87,9 @@ T dop853_dense(T th, const T* r) {
 
 // ---- lanes
 
+template <int N, class G>
 struct Lanes {
+  using S = Vec<N>;
   // the last accepted step [t_old, t_new] of size h and its dense output:
   // Dormand-Prince 5(4) from its stages, DOP853 from r (dop853_tableau.hpp)
   V t_old, t_new, h, dt, t_stop, t_left;
@@ -325,23 +110,11 @@ struct Lanes {
 bool crosses(double ga, double gb) { return ga != 0 && (gb == 0 || __builtin_signbit(ga) != __builtin_signbit(gb)); }
 M crosses(V ga, V gb) { return mask(ga != 0) & (mask(gb == 0) | (((M)ga ^ (M)gb) < 0)); }
 
-/// to = from in the lanes of m (events and sines).
-void blend(M m, const G& from, G& to) {
-  for (int i = 0; i < NE; ++i) to.v[i] = sel(m, from.v[i], to.v[i]);
-  to.s1 = sel(m, from.s1, to.s1);
-  to.s2 = sel(m, from.s2, to.s2);
-  to.phid = sel(m, from.phid, to.phid);
-  to.vo = sel(m, from.vo, to.vo);
-}
-
-/// An interval [lo, hi] per lane (the event screen).
-struct Iv {
-  V lo, hi;
-};
-Iv operator*(double c, const Iv& a) { return c >= 0 ? Iv{c * a.lo, c * a.hi} : Iv{c * a.hi, c * a.lo}; }
-Iv mul(const Iv& a, const Iv& b) {
-  const V p = a.lo * b.lo, q = a.lo * b.hi, r = a.hi * b.lo, s = a.hi * b.hi;
-  return {vmin(vmin(p, q), vmin(r, s)), vmax(vmax(p, q), vmax(r, s))};
+/// to = from in the lanes of m (events and the model's values there).
+template <int ne, int na>
+void blend(M m, const Ev<ne, na>& from, Ev<ne, na>& to) {
+  for (int i = 0; i < ne; ++i) to.v[i] = sel(m, from.v[i], to.v[i]);
+  for (int i = 0; i < na; ++i) to.a[i] = sel(m, from.a[i], to.a[i]);
 }
 
 template <int v>
@@ -349,16 +122,20 @@ struct Int {
   static constexpr int value = v;
 };
 
-/// Half-widths of a box around a state (per lane and component; the event screen).
-struct Box {
-  V r[N];
-};
-constexpr int NB = 3;  ///< the components the events depend on: eps1, eps2, delta_hat
-
+template <class Model>
 class Runner {
  public:
-  Runner(const Problem& p, void* ctx, Next next, Observe obs, Done done)
-      : p_(p), m_(p), ctx_(ctx), next_(next), observe_(obs), done_(done) {
+  static constexpr int N = Model::N, NE = Model::NE, NB = Model::NB;
+  static_assert(N >= 1 && NE >= 1 && NB >= 1 && NB <= N, "a lanes model: N states, NE events, NB <= N screened components");
+  using S = Vec<N>;
+  using G = Ev<NE, Model::NA>;
+  using Box = Vec<N>;
+  using Ref = typename Model::Ref;
+  using Outcome = LaneOutcome<N, NE>;
+  using Done = void (*)(void* ctx, long i, const Outcome& o);
+
+  Runner(const Numerics& p, const Model& m, void* ctx, Next next, Observe obs, Done done)
+      : p_(p), m_(m), ctx_(ctx), next_(next), observe_(obs), done_(done) {
     n_out_ = static_cast<long>(__builtin_floor(p.horizon / p.dt_out * (1 + 1e-12)));
     final_at_start_ = n_out_ * p.dt_out >= p.horizon * (1 - 1e-12);
   }
@@ -397,8 +174,10 @@ class Runner {
     L_.t_old[l] = L_.t_new[l] = 0;
     L_.t_stop[l] = L_.t_left[l] = 1;
     L_.dt[l] = L_.h[l] = 1e-3;
+    double idle[N];
+    m_.idle(idle);
     for (int i = 0; i < N; ++i) {
-      const double v = i == 2 ? p_.delta : 0.0;
+      const double v = idle[i];
       L_.x.v[i][l] = L_.x_old.v[i][l] = v;
       L_.dx.v[i][l] = L_.dx_old.v[i][l] = 0;
       L_.k3.v[i][l] = L_.k4.v[i][l] = L_.k5.v[i][l] = L_.k6.v[i][l] = 0;
@@ -454,7 +233,7 @@ class Runner {
     if (!any(m)) return;
     S dx;
     G g;
-    eval(m_, vmin(L_.t_new, L_.t_left), L_.x, dx, &g);
+    m_.eval(vmin(L_.t_new, L_.t_left), L_.x, dx, &g);
     for (int k = 0; k < N; ++k) {
       L_.dx.v[k] = sel(m, dx.v[k], L_.dx.v[k]);
       L_.dx_old.v[k] = sel(m, dx.v[k], L_.dx_old.v[k]);
@@ -484,7 +263,7 @@ class Runner {
     const V h0 = sel(rest, splat(1e-6), 0.01 * (nx / nf));
     S x1, dx1;
     for (int i = 0; i < N; ++i) x1.v[i] = L_.x.v[i] + h0 * dx.v[i];
-    eval(m_, vmin(L_.t_new + h0, L_.t_left), x1, dx1, nullptr);
+    m_.eval(vmin(L_.t_new + h0, L_.t_left), x1, dx1, nullptr);
     V r{};
     for (int i = 0; i < N; ++i) r = vmax(r, vabs((dx1.v[i] - dx.v[i]) / (p_.atol + p_.rtol * vabs(L_.x.v[i]))));
     r = r / h0;
@@ -528,12 +307,12 @@ class Runner {
       interpolate(tk, x);
       for (int i = 0; i < N; ++i) x.v[i] = sel(mask(tk >= L_.t_new), L_.x.v[i], sel(mask(tk <= L_.t_old), L_.x_old.v[i], x.v[i]));
       G g;
-      eval(m_, tk, x, unused, &g);  // at t itself, as the observer's own model would (a step's value at its time)
+      m_.eval(tk, x, unused, &g);  // at t itself, as the observer's own model would (a step's value at its time)
       for (int l = 0; l < W; ++l) {
         if (!m[l]) continue;
-        double xl[N], aux[6];
+        double xl[N], aux[Model::n_aux > 0 ? Model::n_aux : 1] = {};
         for (int i = 0; i < N; ++i) xl[i] = x.v[i][l];
-        fill_aux(g, l, aux);
+        m_.aux(g, l, aux);
         observe_(ctx_, L_.index[l], tk[l], xl, aux);
         if (L_.out_k[l] > n_out_) L_.final_emitted[l] = true;
         ++L_.out_k[l];
@@ -542,23 +321,14 @@ class Runner {
     }
   }
 
-  static void fill_aux(const G& g, int l, double* aux) {
-    aux[0] = g.v[0][l];
-    aux[1] = g.s1[l];
-    aux[2] = g.v[1][l];
-    aux[3] = g.s2[l];
-    aux[4] = g.vo[l];
-    aux[5] = g.phid[l];
-  }
-
   /// Observes one start at (t, x) outside the output grid (its start, its end).
   void observe1(long i, double t, const double* x) {
     S xs, unused;
     for (int k = 0; k < N; ++k) xs.v[k] = splat(x[k]);
     G g;
-    eval(m_, splat(t), xs, unused, &g);
-    double aux[6];
-    fill_aux(g, 0, aux);
+    m_.eval(splat(t), xs, unused, &g);
+    double aux[Model::n_aux > 0 ? Model::n_aux : 1] = {};
+    m_.aux(g, 0, aux);
     observe_(ctx_, i, t, x, aux);
   }
 
@@ -627,11 +397,11 @@ class Runner {
       for (int j = 1; j < n; ++j) acc += a[j] * k[j]->v[i];
       xs.v[i] = x0.v[i] + h * acc;
     }
-    eval(m_, vmin(t, L_.t_left), xs, out, g, ref);
+    m_.eval(vmin(t, L_.t_left), xs, out, g, ref);
   }
 
-  /// The trigonometric reference of the lanes' current points (their events hold the cosines).
-  Ref reference() const { return {L_.x.v[0], L_.x.v[1], L_.g.v[0], L_.g.s1, L_.g.v[1], L_.g.s2}; }
+  /// What the stages of a step take from the lanes' current points (the model's Ref).
+  Ref reference() const { return m_.reference(L_.x, L_.g); }
 
   void step() {
     if (p_.method == Method::dop853) step_dop853();
@@ -699,7 +469,7 @@ class Runner {
     }
     commit(act, acc, last, t, h, x5, k7, g7, dt_next);
     L_.rhs_evals += sel(act, splat(6.0), V{});
-    const M ok = p_.scan_always ? M{} : screen(g0, t, h, radius_dopri5(h, L_.dx_old, k3, k4, k5, k6, k7));  // dx_old: this step's k1
+    const M ok = screened() ? screen(g0, t, h, radius_dopri5(h, L_.dx_old, k3, k4, k5, k6, k7)) : M{};  // dx_old: this step's k1
     settle(act, acc, fin, ok, g0, h, x5);
   }
 
@@ -750,7 +520,7 @@ class Runner {
     const M act = L_.active;
     const M pass = fin & mask(en <= 1.0);  // the trials whose end point is evaluated
     G g12;
-    eval(m_, vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
+    m_.eval(vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
     M kfin = ~M{};
     for (int i = 0; i < N; ++i) kfin &= is_finite(k[n_step_stages].v[i]);
     const M acc = pass & kfin & act;
@@ -766,7 +536,7 @@ class Runner {
     // The dense output (three more stages) where an accepted lane needs it: an
     // output time inside the step, an event sign change at its end, or interior
     // scan points the screen cannot clear.
-    const M ok = p_.scan_always ? M{} : screen(g0, t, h, radius_dop853(g0, t, h, k));
+    const M ok = screened() ? screen(g0, t, h, radius_dop853(g0, t, h, k)) : M{};
     M crossed_end{};
     for (int i = 0; i < NE; ++i) crossed_end |= crosses(g0.v[i], L_.g.v[i]);
     const M need = acc & (~ok | crossed_end | mask(L_.next_out < L_.t_new));
@@ -827,7 +597,7 @@ class Runner {
     if constexpr (s0 < E) {
       S xs;
       combine<s0>(x0, h, k, xs);
-      eval(m_, vmin(t + dop853::c[s0] * h, L_.t_left), xs, k[s0], nullptr, &ref);
+      m_.eval(vmin(t + dop853::c[s0] * h, L_.t_left), xs, k[s0], nullptr, &ref);
       stages<s0 + 1, E>(t, h, x0, k, ref);
     }
   }
@@ -850,15 +620,15 @@ class Runner {
       terms<Row::a, s13, 1, s13>(a13, k, i);
       terms<Row::a, s13 + 1, 1, s13>(a14, k, i);
       terms<Row::a, s13 + 2, 1, s13>(a15, k, i);
-      b[0].r[i] = vabs(h * a13);
-      b[1].r[i] = vabs(h * a14);
-      b[2].r[i] = vabs(h * a15);
+      b[0].v[i] = vabs(h * a13);
+      b[1].v[i] = vabs(h * a14);
+      b[2].v[i] = vabs(h * a15);
     }
     const Box K13 = fbound(g0, t, h, b[0]);
-    for (int i = 0; i < NB; ++i) b[1].r[i] += ah * __builtin_fabs(a[s13 + 1][s13]) * K13.r[i];
+    for (int i = 0; i < NB; ++i) b[1].v[i] += ah * __builtin_fabs(a[s13 + 1][s13]) * K13.v[i];
     const Box K14 = fbound(g0, t, h, b[1]);
     for (int i = 0; i < NB; ++i)
-      b[2].r[i] += ah * (__builtin_fabs(a[s13 + 2][s13]) * K13.r[i] + __builtin_fabs(a[s13 + 2][s13 + 1]) * K14.r[i]);
+      b[2].v[i] += ah * (__builtin_fabs(a[s13 + 2][s13]) * K13.v[i] + __builtin_fabs(a[s13 + 2][s13 + 1]) * K14.v[i]);
     const Box K15 = fbound(g0, t, h, b[2]);
     Box R{};
     auto point = [&](auto m_const, int i) {  // |u(theta_m) - x_old| bounded, component i
@@ -867,51 +637,13 @@ class Runner {
       terms<Row::u, m, 1, s13>(u, k, i);
       constexpr double w13 = __builtin_fabs(dense_weight(m, s13)), w14 = __builtin_fabs(dense_weight(m, s13 + 1)),
                        w15 = __builtin_fabs(dense_weight(m, s13 + 2));
-      return vabs(h * u) + ah * (w13 * K13.r[i] + w14 * K14.r[i] + w15 * K15.r[i]);
+      return vabs(h * u) + ah * (w13 * K13.v[i] + w14 * K14.v[i] + w15 * K15.v[i]);
     };
     for (int i = 0; i < NB; ++i) {
-      R.r[i] = vmax(point(Int<1>{}, i), vmax(point(Int<2>{}, i), point(Int<3>{}, i)));
-      R.r[i] = 1.01 * R.r[i];
+      R.v[i] = vmax(point(Int<1>{}, i), vmax(point(Int<2>{}, i), point(Int<3>{}, i)));
+      R.v[i] = 1.01 * R.v[i];
     }
     return R;
-  }
-
-  /// Upper bounds on |f_i|, i < NB, over the box x_old +- R during the step [t, t + h]:
-  /// (33)-(39) term by term in interval magnitudes, from sin and cos at x_old
-  /// (|d sin|, |d cos|, |d sin(eps1 - eps2)| <= the angles' moves) and the
-  /// motion's range (within()); valid for both psi variants. Infinite where the
-  /// box reaches D = 0 or delta_hat = 0.
-  Box fbound(const G& g0, V t, V h, const Box& box) const {
-    const V* R = box.r;
-    const S& x = L_.x_old;
-    const V inf = splat(__builtin_inf()), R01 = R[0] + R[1];
-    const V c1 = vabs(g0.v[0]), c2 = vabs(g0.v[1]);
-    const V c1h = c1 + R[0], c2h = c2 + R[1], s1h = vabs(g0.s1) + R[0], s2h = vabs(g0.s2) + R[1];
-    const V c1l = vmax(c1 - R[0], V{}), c2l = vmax(c2 - R[1], V{});
-    const V D_lo = (p_.k_p1 >= 0 ? p_.k_p1 * c1l * c1l : p_.k_p1 * c1h * c1h) +
-                   (p_.k_p2 >= 0 ? p_.k_p2 * c2l * c2l : p_.k_p2 * c2h * c2h);
-    const V inv_D = sel(D_lo > 0, 1.0 / D_lo, inf);
-    const double kp1 = __builtin_fabs(p_.k_p1), kp2 = __builtin_fabs(p_.k_p2);
-    const V xi = (kp1 * s1h * c1h + kp2 * s2h * c2h) * inv_D;  // (35)
-    const Iv vo_r = within(g0.vo, h, p_.v_o), ph_r = within(g0.phid, h, p_.phi_dot);
-    const V vo = vmax(vabs(vo_r.lo), vabs(vo_r.hi)), phd = vmax(vabs(ph_r.lo), vabs(ph_r.hi));
-    const V dh_lo = x.v[2] - R[2];
-    const V vw = sel(dh_lo > 0, 0.5 * phd / dh_lo, inf);  // (17)
-    const V dc = vabs(g0.v[1] - g0.v[0]) + R01, sc = vabs(g0.v[1] + g0.v[0]) + R01;
-    const V ds = vabs(g0.s2 - g0.s1) + R01, ss = vabs(g0.s1 + g0.s2) + R01;
-    const V s12 = vabs(g0.s1 * g0.v[1] - g0.v[0] * g0.s2) + R01;  // |sin(eps1 - eps2)|
-    const V psi = dc * vo + sc * vw + xi * (ds * vo + ss * vw) +
-                  __builtin_fabs(p_.f_d * p_.k_p1 * p_.k_p2) * dc * s12 * inv_D;  // (34)
-    const V tc = vmin(t, L_.t_left);
-    const M on = p_.adapt_enabled ? mask(tc >= p_.t_on) & mask(tc < p_.t_off) : M{};
-    const double delta = __builtin_fabs(p_.delta);
-    const V e1 = vabs(x.v[0]) + R[0], e2 = vabs(x.v[1]) + R[1], eh = vabs(x.v[2] - p_.delta) + R[2];
-    const V free = phd + delta * psi;  // (18)
-    Box K{};
-    K.r[0] = sel(on, eh * psi + __builtin_fabs(p_.k_eps1) * e1, free);  // (39)
-    K.r[1] = sel(on, eh * psi + __builtin_fabs(p_.k_eps2) * e2, free);
-    K.r[2] = sel(on, __builtin_fabs(p_.k_delta) * (e1 + e2) * psi, V{});
-    return K;
   }
 
   /// After a trial step on every lane (acc: accepted, fin: finite, x_try its
@@ -925,7 +657,7 @@ class Runner {
     G gs[n_scan + 1];
     gs[n_scan] = L_.g;
     M crossed{};
-    const bool skip = !p_.scan_always && !any(acc & ~ok);
+    const bool skip = screened() && !any(acc & ~ok);
     if (skip) {
       for (int i = 0; i < NE; ++i) crossed |= crosses(g0.v[i], L_.g.v[i]);
     }
@@ -935,7 +667,7 @@ class Runner {
         const V tb = L_.t_old + span * static_cast<double>(k) / static_cast<double>(n_scan + 1);
         S xb, unused;
         interpolate(tb, xb);
-        eval(m_, vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
+        m_.eval(vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
       }
       crossed = M{};
       for (int i = 0; i < NE; ++i) {
@@ -984,53 +716,10 @@ class Runner {
     constexpr double w1 = 0.1169, w3 = 0.4727, w4 = 0.6511, w5 = 0.3224, w6 = 0.1310, w7 = 0.0717;
     Box b;
     for (int i = 0; i < N; ++i)
-      b.r[i] = 1.01 * vabs(h) *
+      b.v[i] = 1.01 * vabs(h) *
                (w1 * vabs(k1.v[i]) + w3 * vabs(k3.v[i]) + w4 * vabs(k4.v[i]) + w5 * vabs(k5.v[i]) +
                 w6 * vabs(k6.v[i]) + w7 * vabs(k7.v[i]));
     return b;
-  }
-
-  /// Lanes for which no event can change sign at the step's interior scan
-  /// points, all within x_old +- R (a sufficient condition, never a guess):
-  /// over that box, interval bounds with |d sin|, |d cos| <= |d eps| and the
-  /// motion's rate over the step [t, t + h] (within()) must keep cos eps1,
-  /// cos eps2, delta_hat, f's numerator (D > 0 then) and V_w - c* away from
-  /// zero by a margin far above rounding.
-  M screen(const G& g0, V t, V h, const Box& box) const {
-    const V* R = box.r;
-    const S& x = L_.x_old;
-    const V tiny = splat(1e-12);
-    M ok = mask(vabs(g0.v[0]) - R[0] > tiny) & mask(vabs(g0.v[1]) - R[1] > tiny) & mask(x.v[2] - R[2] > tiny);
-    const V tc = vmin(t, L_.t_left);
-    const M on = p_.adapt_enabled ? mask(tc >= p_.t_on) & mask(tc < p_.t_off) : M{};
-    if (!p_.ideal_sensing) {  // f's numerator over the box (its denominator D > 0 there by the cosines)
-      const Iv s1{g0.s1 - R[0], g0.s1 + R[0]}, c1{g0.v[0] - R[0], g0.v[0] + R[0]};
-      const Iv s2{g0.s2 - R[1], g0.s2 + R[1]}, c2{g0.v[1] - R[1], g0.v[1] + R[1]};
-      const Iv inv_dh{1.0 / (x.v[2] + R[2]), 1.0 / (x.v[2] - R[2])};
-      const Iv vw = mul(0.5 * within(g0.phid, h, p_.phi_dot), inv_dh);
-      const Iv vo = within(g0.vo, h, p_.v_o);
-      const Iv a = mul(Iv{s2.lo - s1.hi, s2.hi - s1.lo}, vo), b = mul(Iv{s1.lo + s2.lo, s1.hi + s2.hi}, vw);
-      const Iv kc{p_.k_p1 * c1.lo + p_.k_p2 * c2.lo, p_.k_p1 * c1.hi + p_.k_p2 * c2.hi};
-      const Iv fk = p_.f_d >= 0 ? Iv{p_.f_d * kc.lo, p_.f_d * kc.hi} : Iv{p_.f_d * kc.hi, p_.f_d * kc.lo};
-      const V lo = a.lo + b.lo - fk.hi, hi = a.hi + b.hi - fk.lo;
-      const V m = 1e-9 * (vmax(vabs(a.lo), vabs(a.hi)) + vmax(vabs(b.lo), vabs(b.hi)) + vmax(vabs(fk.lo), vabs(fk.hi)));
-      ok &= ~on | mask(lo > m) | mask(hi < -m);
-    }
-    if (p_.level > 0) {  // V_w - c* over the box
-      auto sq = [](V lo, V hi, V& qlo, V& qhi) {
-        const V a = lo * lo, b = hi * hi;
-        qhi = vmax(a, b);
-        qlo = sel(mask(lo > 0) | mask(hi < 0), vmin(a, b), V{});
-      };
-      V l0, h0, l1, h1, l2, h2;
-      sq(x.v[0] - R[0], x.v[0] + R[0], l0, h0);
-      sq(x.v[1] - R[1], x.v[1] + R[1], l1, h1);
-      sq(x.v[2] - R[2] - p_.delta, x.v[2] + R[2] - p_.delta, l2, h2);
-      const V vlo = 0.5 * (l0 + l1 + l2 / p_.k_delta) - p_.level, vhi = 0.5 * (h0 + h1 + h2 / p_.k_delta) - p_.level;
-      const V m = splat(1e-9 * p_.level);
-      ok &= ~on | mask(vlo > m) | mask(vhi < -m);
-    }
-    return ok;
   }
 
   /// Sign changes of lane l's events over its accepted step, between the step's
@@ -1095,7 +784,7 @@ class Runner {
     for (int i = 0; i < N; ++i) xs.v[i] = splat(x[i]);
     G gv;
     const double tc = L_.t_left[l] < t ? L_.t_left[l] : t;
-    eval(m_, splat(tc), xs, unused, &gv);
+    m_.eval(splat(tc), xs, unused, &gv);
     for (int i = 0; i < NE; ++i) g[i] = gv.v[i][0];
   }
 
@@ -1144,18 +833,15 @@ class Runner {
                                     w[4] * L_.k5.v[i] + w[5] * L_.k6.v[i] + w[6] * L_.dx.v[i]);
   }
 
-  /// The values a motion signal can take within h of where it is v: a sinusoid
-  /// moves at most |amplitude omega| h; constants and steps do not move within
-  /// a step (a step's time is a segment end).
-  static Iv within(V v, V h, const SignalSpec& s) {
-    if (s.kind != 1) return {v, v};
-    const double rate = s.amplitude * s.omega;
-    const V dv = (rate < 0 ? -rate : rate) * vabs(h);
-    return {v - dv, v + dv};
-  }
+  /// The model's event screen, between a step's start (events g0) and the box
+  /// x_old +- box its dense output stays in over [t, t + h].
+  M screen(const G& g0, V t, V h, const Box& box) const { return m_.screen(g0, L_.x_old, vmin(t, L_.t_left), h, box); }
+  /// The model's bounds on |f_i|, i < NB, over the box x_old +- box during [t, t + h].
+  Box fbound(const G& g0, V t, V h, const Box& box) const { return m_.fbound(g0, L_.x_old, vmin(t, L_.t_left), h, box); }
+  bool screened() const { return Model::has_screen && !p_.scan_always; }
 
   static constexpr int n_scan = 3;
-  const Problem& p_;
+  const Numerics& p_;
   const Model m_;
   void* ctx_;
   Next next_;
@@ -1163,68 +849,8 @@ class Runner {
   Done done_;
   long n_out_ = 0;
   bool final_at_start_ = false;
-  Lanes L_{};
+  Lanes<N, G> L_{};
 };
 
 }  // namespace
-
-void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done) {
-  Runner(p, ctx, next, observe, done).run();
-}
-
-void sincos(const double* x, double* s, double* c, long n) {
-  for (long i = 0; i < n; i += W) {
-    V xv{}, sv, cv;
-    for (int l = 0; l < W && i + l < n; ++l) xv[l] = x[i + l];
-    vsincos(xv, sv, cv);
-    for (int l = 0; l < W && i + l < n; ++l) {
-      s[i + l] = sv[l];
-      c[i + l] = cv[l];
-    }
-  }
-}
-
-void sincos_near(const double* a, const double* x, double* s, double* c, long n) {
-  for (long i = 0; i < n; i += W) {
-    V av{}, xv{}, sa, ca, sv, cv;
-    for (int l = 0; l < W && i + l < n; ++l) {
-      av[l] = a[i + l];
-      xv[l] = x[i + l];
-    }
-    vsincos(av, sa, ca);
-    near_sincos(xv, av, sa, ca, sv, cv);
-    for (int l = 0; l < W && i + l < n; ++l) {
-      s[i + l] = sv[l];
-      c[i + l] = cv[l];
-    }
-  }
-}
-
-void rhs(const Problem& p, const double* t, const double* x, double* dx, long n) {
-  for (long i = 0; i < n; i += W) {
-    const int m = n - i < W ? static_cast<int>(n - i) : W;
-    V tv{};
-    S xv{}, dv;
-    for (int l = 0; l < m; ++l) {
-      tv[l] = t[i + l];
-      for (int k = 0; k < N; ++k) xv.v[k][l] = x[4 * (i + l) + k];
-    }
-    for (int l = m; l < W; ++l) xv.v[2][l] = 1;  // a harmless point in unused lanes
-    eval(Model(p), tv, xv, dv, nullptr);
-    for (int l = 0; l < m; ++l)
-      for (int k = 0; k < N; ++k) dx[4 * (i + l) + k] = dv.v[k][l];
-  }
-}
-
 }  // namespace comanip::batch::COMANIP_LANE_NS
-
-#else
-
-namespace comanip::batch::COMANIP_LANE_NS {
-void integrate(const Problem&, void*, Next, Observe, Done) {}
-void sincos(const double*, double*, double*, long) {}
-void sincos_near(const double*, const double*, double*, double*, long) {}
-void rhs(const Problem&, const double*, const double*, double*, long) {}
-}  // namespace comanip::batch::COMANIP_LANE_NS
-
-#endif

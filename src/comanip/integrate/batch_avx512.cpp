@@ -1,4 +1,0 @@
-// The lanes on AVX-512 (F, DQ, VL): 8 trajectories per register (batch_kernel.hpp).
-#define COMANIP_LANE_WIDTH 8
-#define COMANIP_LANE_NS avx512
-#include "comanip/integrate/batch_kernel.hpp"

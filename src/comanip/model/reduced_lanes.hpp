@@ -1,0 +1,100 @@
+#pragma once
+// The reduced closed loop (33)-(39) with RoaModel's events (analysis/roa.cpp)
+// in the SIMD lanes of integrate/batch.hpp: cos eps1, cos eps2, delta_hat,
+// f while adapting (1 with ideal sensing), V_w - c* while adapting (1 if c* <= 0).
+//
+// Per lane this is the algorithm of OdeintStepper or Dop853Stepper driven by
+// run() (explicit_rk.hpp, odeint.hpp, dop853.hpp, integrate.hpp), written over
+// lanes in integrate/lane_runner.hpp: the same tableau, error test, step-size
+// rule, dense output, breakpoint restarts, output grid, event scan at the
+// step's end and n_scan = 3 interior points, Illinois root location, and
+// underflow-at-a-root events. The scan's interior points are skipped where an
+// interval bound proves that no event changes sign at them (the model's
+// screen; bit-identical results); DOP853's three dense-output stages are then
+// skipped too unless an output time falls inside the step. The only arithmetic
+// differences are the lanes' own sin/cos (within 1.1e-16 of libm), libmvec's pow
+// and FMA contraction. Lanes never mix: a trajectory's numbers do not depend on
+// which lane it ran in or with which other starts, so results are the same for
+// any thread count or batch composition.
+//
+// The model on the lanes (model/reduced_lanes_kernel.hpp, compiled by
+// reduced_lanes_avx2.cpp and reduced_lanes_avx512.cpp) is the model's own
+// templates (reduced_terms.hpp, coordination.hpp, lyapunov.hpp) instantiated
+// on the register type; the event screen's interval bounds are still its own.
+// This header is included by those kernels: trivial aggregates and
+// declarations only (see integrate/batch.hpp).
+#include <optional>
+
+#include "comanip/integrate/batch.hpp"
+#include "comanip/integrate/options.hpp"
+#include "comanip/model/parameters.hpp"
+
+namespace comanip {
+namespace batch {
+
+/// A Signal (model/signal.hpp) of kind constant (0), sinusoid (1) or step (2).
+struct SignalSpec {
+  int kind;
+  double value, amplitude, omega, phase, t_step;
+};
+
+/// The reduced loop's lanes problem: the method's part (Numerics) and the model's.
+struct Problem : Numerics {
+  double delta;                                 ///< 1 / d
+  double k_p1, k_p2, f_d;                       ///< (19)-(21)
+  bool psi_printed;                             ///< Variants::Psi::printed
+  bool adapt_enabled;                           ///< (37) at all
+  double k_eps1, k_eps2, k_delta, t_on, t_off;  ///< (37), active on [t_on, t_off)
+  SignalSpec v_o, phi_dot;                      ///< (3), (14)
+  double level;                                 ///< c*; <= 0: no certified-set event
+  bool ideal_sensing;                           ///< no f = 0 event
+};
+
+/// State (eps1, eps2, delta_hat, phi_o), events as above.
+using Outcome = LaneOutcome<4, 5>;
+/// Called once per start when its run ends.
+using Done = void (*)(void* ctx, long i, const Outcome& o);
+// Observe's aux here: {cos eps1, sin eps1, cos eps2, sin eps2, v_o^d(t), phi_dot^d(t)}.
+
+/// Integrates every start that next() gives, on kernel k (best: best_kernel()),
+/// until next() returns -1 and every lane has ended. Callbacks for one start come
+/// in time order; starts interleave. Several threads may each run integrate() on
+/// one shared, thread-safe next(). Throws std::invalid_argument if this CPU cannot run k.
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done, Kernel k = Kernel::best);
+
+/// The same for the starts x0[4 i .. 4 i + 3], i in [0, n) (ids i).
+void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done,
+               Kernel k = Kernel::best);
+
+/// Kernel k's sin and cos of x[0..n) (for their test).
+void sincos(const double* x, double* s, double* c, long n, Kernel k = Kernel::best);
+/// The same as the stages compute them, from the kernel's sin and cos of a[i] (for their test).
+void sincos_near(const double* a, const double* x, double* s, double* c, long n, Kernel k = Kernel::best);
+
+/// Kernel k's right-hand side at n points (t[i], x[4 i .. 4 i + 3]) into dx[4 i ..]
+/// (for its test and bench/ensemble_bench's arithmetic limit).
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k = Kernel::best);
+
+namespace avx2 {
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
+void sincos(const double* x, double* s, double* c, long n);
+void sincos_near(const double* a, const double* x, double* s, double* c, long n);
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
+}  // namespace avx2
+namespace avx512 {
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
+void sincos(const double* x, double* s, double* c, long n);
+void sincos_near(const double* a, const double* x, double* s, double* c, long n);
+void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
+}  // namespace avx512
+
+}  // namespace batch
+
+/// The reduced loop of p with RoaModel's events (certified level c, <= 0 for
+/// none), run as run() would with opt and backend b. Empty when the lanes cannot
+/// run it: backend cvode, a custom motion signal (a std::function per lane),
+/// more breakpoints than the lanes hold, or a CPU without AVX2 and FMA.
+std::optional<batch::Problem> batch_problem(const ModelParams& p, const IntegratorOptions& opt, Backend b,
+                                            double level, bool ideal_sensing);
+
+}  // namespace comanip

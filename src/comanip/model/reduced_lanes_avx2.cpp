@@ -1,0 +1,4 @@
+// The lanes on AVX2 + FMA: 4 trajectories per register (model/reduced_lanes_kernel.hpp).
+#define COMANIP_LANE_WIDTH 4
+#define COMANIP_LANE_NS avx2
+#include "comanip/model/reduced_lanes_kernel.hpp"
