@@ -8,10 +8,14 @@
 //   Ramp<S>:      x' = 1, x(0) = 0, event g = t_event - x fires at t_event;
 //                 S = true reports it as a singular set, false as a domain exit
 //   BlowUp:       x' = x^2, x(0) = 1  ->  x(t) = 1 / (1 - t), unbounded at t = 1
+//   DecayToLevel: Decay with the event g = x - level, at t = ln(1 / level) / lambda
+// The right-hand sides the SIMD lanes run too are in rates.hpp (one definition).
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <limits>
+
+#include "problems/rates.hpp"
 
 namespace comanip::problems {
 
@@ -21,8 +25,7 @@ struct Oscillator {
   using State = Eigen::Matrix<double, dim, 1>;
   template <class T>
   void rhs(double, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
-    dx[0] = x[1];
-    dx[1] = -x[0];
+    oscillator_rates(x.data(), dx.data());
   }
   void events(double, const State&, std::array<double, n_events>& g) const { g[0] = 1.0; }  // never fires
   static constexpr std::array<const char*, n_events> event_names{"never"};
@@ -39,12 +42,30 @@ struct Decay {
   double lambda = 1.0;
   template <class T>
   void rhs(double, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
-    dx[0] = -lambda * x[0];
+    decay_rates(lambda, x.data(), dx.data());
   }
   void events(double, const State&, std::array<double, n_events>& g) const { g[0] = 1.0; }
   static constexpr std::array<const char*, n_events> event_names{"never"};
   static bool singular(const std::array<bool, n_events>&) { return false; }
   std::array<double, 0> breakpoints() const { return {}; }
+};
+
+/// Decay whose event g = x - level has the known time ln(1 / level) / lambda
+/// (a domain exit, as Ramp<false>).
+struct DecayToLevel {
+  static constexpr int dim = 1;
+  static constexpr int n_events = 1;
+  using State = Eigen::Matrix<double, dim, 1>;
+  double lambda = 1.0, level = 0.25;
+  template <class T>
+  void rhs(double, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
+    decay_rates(lambda, x.data(), dx.data());
+  }
+  void events(double, const State& x, std::array<double, n_events>& g) const { g[0] = level_crossing(level, x.data()); }
+  static constexpr std::array<const char*, n_events> event_names{"level_reached"};
+  static bool singular(const std::array<bool, n_events>&) { return false; }
+  std::array<double, 0> breakpoints() const { return {}; }
+  double event_time() const { return std::log(1.0 / level) / lambda; }
 };
 
 struct NanAfter {
@@ -116,7 +137,7 @@ struct BlowUp {
   using State = Eigen::Matrix<double, dim, 1>;
   template <class T>
   void rhs(double, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
-    dx[0] = x[0] * x[0];
+    blow_up_rates(x.data(), dx.data());
   }
   void events(double, const State&, std::array<double, n_events>& g) const { g[0] = 1.0; }
   static constexpr std::array<const char*, n_events> event_names{"never"};

@@ -1,0 +1,34 @@
+#pragma once
+// The analytic test problems' right-hand sides and events over any number type
+// T (double and Eigen scalars for problems.hpp, the SIMD lanes' register type
+// for tests/integrate/lane_problems_kernel.hpp): written once, used by both.
+// No includes on purpose: the lanes' per-ISA translation units include this.
+
+namespace comanip::problems {
+
+/// x0' = x1, x1' = -x0.
+template <class T>
+inline void oscillator_rates(const T* x, T* dx) {
+  dx[0] = x[1];
+  dx[1] = -x[0];
+}
+
+/// x' = -lambda x.
+template <class T>
+inline void decay_rates(double lambda, const T* x, T* dx) {
+  dx[0] = -lambda * x[0];
+}
+
+/// x' = x^2.
+template <class T>
+inline void blow_up_rates(const T* x, T* dx) {
+  dx[0] = x[0] * x[0];
+}
+
+/// g = x - level: zero where x reaches level.
+template <class T>
+inline T level_crossing(double level, const T* x) {
+  return x[0] - level;
+}
+
+}  // namespace comanip::problems
