@@ -72,15 +72,17 @@ set_tests_properties(Install.PrefixExampleAndReproduce PROPERTIES TIMEOUT 600 EN
 if(TARGET verify_tests)
   target_link_libraries(verify_tests PRIVATE comanip_mpfi)
 endif()
-# The test problems as lanes models (integrate/lane_problems.hpp), one object per ISA.
+# The test problems as lanes models (integrate/lane_problems.hpp), one object per
+# ISA (stubs where the CPU family has no AVX2: the lanes are then unavailable).
+add_library(lane_problems OBJECT integrate/lane_problems_avx2.cpp integrate/lane_problems_avx512.cpp)
+target_link_libraries(lane_problems PRIVATE comanip::comanip comanip_warnings)
+target_include_directories(lane_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(integrate_tests PRIVATE lane_problems)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  add_library(lane_problems OBJECT integrate/lane_problems_avx2.cpp integrate/lane_problems_avx512.cpp)
-  target_link_libraries(lane_problems PRIVATE comanip::comanip comanip_warnings)
-  target_include_directories(lane_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   set_source_files_properties(integrate/lane_problems_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
   set_source_files_properties(integrate/lane_problems_avx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl")
-  target_link_libraries(integrate_tests PRIVATE lane_problems mvec)
+  target_link_libraries(integrate_tests PRIVATE mvec)
 endif()
 # The per-ISA lanes share no function with plain x86-64 code (integrate/batch.hpp).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
