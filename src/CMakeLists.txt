@@ -1,4 +1,9 @@
 file(GLOB_RECURSE comanip_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/comanip/*.cpp)
+# The N-arm model's runs for one N per translation unit (comanip/narm_runs.hpp says why).
+foreach(COMANIP_NARM_N 2 3 4 5 6)
+  configure_file(comanip/narm_runs.cpp.in ${CMAKE_BINARY_DIR}/generated/comanip/narm_runs_${COMANIP_NARM_N}.cpp @ONLY)
+  list(APPEND comanip_sources ${CMAKE_BINARY_DIR}/generated/comanip/narm_runs_${COMANIP_NARM_N}.cpp)
+endforeach()
 add_library(comanip ${comanip_sources})
 add_library(comanip::comanip ALIAS comanip)
 target_include_directories(comanip PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>

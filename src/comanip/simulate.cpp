@@ -6,8 +6,10 @@
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/model/end_effector.hpp"
 #include "comanip/model/lyapunov.hpp"
-#include "comanip/model/narm.hpp"
+#include "comanip/model/narm_params.hpp"
 #include "comanip/model/reduced.hpp"
+#include "comanip/narm_runs.hpp"
+#include "comanip/run_model.hpp"
 #include "comanip/version.hpp"
 
 namespace comanip {
@@ -31,19 +33,6 @@ void push_common(Table& tb, const Config& c, const Common& r) {
                    lyapunov(r.eps1, r.eps2, r.delta_hat, delta, kd),
                    lyapunov_rate(r.eps1, r.eps2, r.delta_hat, delta, r.eps1_dot, r.eps2_dot, r.delta_hat_dot)})
     tb.data.push_back(v);
-}
-
-template <class Model, class Row>
-Simulation run_model(const Config& c, const Model& m, const typename Model::State& x0, Row row) {
-  Simulation s;
-  const auto start = std::chrono::steady_clock::now();
-  const auto r = integrate(m, x0, c.integrator, c.backend, [&](double t, const typename Model::State& x) { row(s.table, t, x); });
-  s.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  s.status = r.status;
-  s.message = r.message;
-  s.stats = r.stats;
-  s.t_end = r.t_end;
-  return s;
 }
 
 Simulation simulate_reduced(const Config& c) {
@@ -89,39 +78,6 @@ Simulation simulate_end_effector(const Config& c) {
   return s;
 }
 
-/// N-arm columns (docs/narm.md): per arm i the sensor force, its axial and transverse
-/// errors, the estimate errors and the load share; for the object its pose, twist,
-/// internal force norm, the internal-force system's smallest pivot and V_w.
-template <int N>
-Simulation simulate_narm_n(const Config& c, const NArmParams& np) {
-  const NArmModel<N> m(np);
-  const Vec2<double> F(np.load.force[0], np.load.force[1]);
-  auto row = [&](Table& tb, double t, const typename NArmModel<N>::State& x) {
-    typename NArmModel<N>::State dx;
-    m.rhs(t, x, dx);
-    const auto s = m.snapshot(t, x);
-    const double w = np.motion.phi_dot(t);
-    for (double v : {t, x[0], x[1], x[2], s.V.x(), s.V.y(), s.omega, s.omega - w, s.psi, s.internal_norm,
-                     s.min_pivot, m.lyapunov(x), m.lyapunov_rate(x, dx)})
-      tb.data.push_back(v);
-    for (int i = 0; i < N; ++i) {
-      const double share = F.squaredNorm() > 0 ? F.dot(s.f[i]) / F.squaredNorm() : 0.0;
-      for (double v : {s.f[i].x(), s.f[i].y(), s.df_axial[i], s.df_trans[i], s.eps_geometric[i], s.eps[i],
-                       1.0 / x[NArmModel<N>::delta_hat(i)] - m.d, share})
-        tb.data.push_back(v);
-    }
-  };
-  Simulation s = run_model(c, m, m.initial_state(), row);
-  s.table.columns = {"t", "p_ox", "p_oy", "phi_o", "v_ox", "v_oy", "omega", "omega_err", "psi", "f_int",
-                     "min_pivot", "V_w", "V_w_dot"};
-  s.table.units = {"s", "m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "m/s", "N", "m/(N s)", "1", "1/s"};
-  for (int i = 1; i <= N; ++i) {
-    for (const char* col : {"f{}_x", "f{}_y", "df{}", "dft{}", "eps{}", "eps{}_used", "d_hat{}_err", "share{}"})
-      s.table.columns.push_back(fmt::format(fmt::runtime(col), i));
-    for (const char* u : {"N", "N", "N", "N", "rad", "rad", "m", "1"}) s.table.units.push_back(u);
-  }
-  return s;
-}
 
 Simulation simulate_narm(const Config& c) {
   const NArmParams np = narm_params(c);

@@ -7,55 +7,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "comanip/integrate/integrate.hpp"
-#include "comanip/model/narm.hpp"
+#include "comanip/narm_runs.hpp"
 
 namespace comanip {
 namespace {
 
-template <int N>
-RoaRow classify_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long index, double eps1,
-                  double eps2, double d_hat) {
-  using Model = NArmModel<N>;
-  NArmParams q = p;
-  q.arms[0].eps0 = eps1;
-  q.arms[1].eps0 = eps2;
-  for (auto& a : q.arms) a.d_hat0 = d_hat;
-  const Model m(q);
-  RoaRow row;
-  row.index = index;
-  row.eps1 = eps1;
-  row.eps2 = eps2;
-  row.d_hat = d_hat;
-  row.t_converge = std::numeric_limits<double>::quiet_NaN();
-  double last_out = 0, peak_speed_sq = 0;
-  bool inside = false;
-  auto observe = [&](double t, const typename Model::State& x) {
-    const auto s = m.snapshot(t, x);
-    inside = true;
-    for (int i = 0; i < N; ++i) {
-      row.peak_df = std::max(row.peak_df, std::hypot(s.df_axial[i], s.df_trans[i]));
-      peak_speed_sq = std::max(peak_speed_sq, s.v_r[i].squaredNorm());
-      inside = inside && std::abs(s.eps_geometric[i]) <= spec.tol_eps &&
-               std::abs(1.0 / x[Model::delta_hat(i)] - m.d) <= spec.tol_d * m.d;
-    }
-    if (!inside) last_out = t;
-  };
-  const auto r = integrate(m, m.initial_state(), opt, spec.backend, observe);
-  row.peak_speed = std::sqrt(peak_speed_sq);
-  row.t_end = r.t_end;
-  switch (r.status) {
-    case Status::completed:
-      row.fate = inside ? Fate::converged : Fate::undecided;
-      if (inside) row.t_converge = last_out;
-      break;
-    case Status::singular_set: row.fate = Fate::singular; break;
-    case Status::domain_exit: row.fate = Fate::domain_exit; break;
-    default: row.fate = Fate::failure; break;
-  }
-  if (row.fate != Fate::converged) row.reason = r.message;
-  return row;
-}
 
 }  // namespace
 
@@ -85,11 +41,11 @@ NArmRoaSweep::NArmRoaSweep(const NArmParams& p, const IntegratorOptions& opt, co
 
 RoaRow NArmRoaSweep::classify(long index, double eps1, double eps2, double d_hat) const {
   switch (p_.arms.size()) {
-    case 2: return classify_n<2>(p_, opt_, spec_, index, eps1, eps2, d_hat);
-    case 3: return classify_n<3>(p_, opt_, spec_, index, eps1, eps2, d_hat);
-    case 4: return classify_n<4>(p_, opt_, spec_, index, eps1, eps2, d_hat);
-    case 5: return classify_n<5>(p_, opt_, spec_, index, eps1, eps2, d_hat);
-    case 6: return classify_n<6>(p_, opt_, spec_, index, eps1, eps2, d_hat);
+    case 2: return classify_narm_n<2>(p_, opt_, spec_, index, eps1, eps2, d_hat);
+    case 3: return classify_narm_n<3>(p_, opt_, spec_, index, eps1, eps2, d_hat);
+    case 4: return classify_narm_n<4>(p_, opt_, spec_, index, eps1, eps2, d_hat);
+    case 5: return classify_narm_n<5>(p_, opt_, spec_, index, eps1, eps2, d_hat);
+    case 6: return classify_narm_n<6>(p_, opt_, spec_, index, eps1, eps2, d_hat);
   }
   static_assert(max_arms == 6, "instantiate every N up to max_arms");
   return {};

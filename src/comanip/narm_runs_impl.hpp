@@ -1,0 +1,96 @@
+#pragma once
+// Definitions of the N-arm runs declared in narm_runs.hpp, instantiated for one N per
+// translation unit by the generated narm_runs_N.cpp (src/comanip/narm_runs.cpp.in);
+// include this header nowhere else, or the integrators are compiled again there.
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "comanip/integrate/integrate.hpp"
+#include "comanip/model/narm.hpp"
+#include "comanip/narm_runs.hpp"
+#include "comanip/run_model.hpp"
+
+namespace comanip {
+
+/// N-arm columns (docs/narm.md): per arm i the sensor force, its axial and transverse
+/// errors, the estimate errors and the load share; for the object its pose, twist,
+/// internal force norm, the internal-force system's smallest pivot and V_w.
+template <int N>
+Simulation simulate_narm_n(const Config& c, const NArmParams& np) {
+  const NArmModel<N> m(np);
+  const Vec2<double> F(np.load.force[0], np.load.force[1]);
+  auto row = [&](Table& tb, double t, const typename NArmModel<N>::State& x) {
+    typename NArmModel<N>::State dx;
+    m.rhs(t, x, dx);
+    const auto s = m.snapshot(t, x);
+    const double w = np.motion.phi_dot(t);
+    for (double v : {t, x[0], x[1], x[2], s.V.x(), s.V.y(), s.omega, s.omega - w, s.psi, s.internal_norm,
+                     s.min_pivot, m.lyapunov(x), m.lyapunov_rate(x, dx)})
+      tb.data.push_back(v);
+    for (int i = 0; i < N; ++i) {
+      const double share = F.squaredNorm() > 0 ? F.dot(s.f[i]) / F.squaredNorm() : 0.0;
+      for (double v : {s.f[i].x(), s.f[i].y(), s.df_axial[i], s.df_trans[i], s.eps_geometric[i], s.eps[i],
+                       1.0 / x[NArmModel<N>::delta_hat(i)] - m.d, share})
+        tb.data.push_back(v);
+    }
+  };
+  Simulation s = run_model(c, m, m.initial_state(), row);
+  s.table.columns = {"t", "p_ox", "p_oy", "phi_o", "v_ox", "v_oy", "omega", "omega_err", "psi", "f_int",
+                     "min_pivot", "V_w", "V_w_dot"};
+  s.table.units = {"s", "m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "m/s", "N", "m/(N s)", "1", "1/s"};
+  for (int i = 1; i <= N; ++i) {
+    for (const char* col : {"f{}_x", "f{}_y", "df{}", "dft{}", "eps{}", "eps{}_used", "d_hat{}_err", "share{}"})
+      s.table.columns.push_back(fmt::format(fmt::runtime(col), i));
+    for (const char* u : {"N", "N", "N", "N", "rad", "rad", "m", "1"}) s.table.units.push_back(u);
+  }
+  return s;
+}
+
+/// One roa sample of the N-arm model (analysis/roa_narm.hpp says what the fates mean).
+template <int N>
+RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long index, double eps1,
+                  double eps2, double d_hat) {
+  using Model = NArmModel<N>;
+  NArmParams q = p;
+  q.arms[0].eps0 = eps1;
+  q.arms[1].eps0 = eps2;
+  for (auto& a : q.arms) a.d_hat0 = d_hat;
+  const Model m(q);
+  RoaRow row;
+  row.index = index;
+  row.eps1 = eps1;
+  row.eps2 = eps2;
+  row.d_hat = d_hat;
+  row.t_converge = std::numeric_limits<double>::quiet_NaN();
+  double last_out = 0, peak_speed_sq = 0;
+  bool inside = false;
+  auto observe = [&](double t, const typename Model::State& x) {
+    const auto s = m.snapshot(t, x);
+    inside = true;
+    for (int i = 0; i < N; ++i) {
+      row.peak_df = std::max(row.peak_df, std::hypot(s.df_axial[i], s.df_trans[i]));
+      peak_speed_sq = std::max(peak_speed_sq, s.v_r[i].squaredNorm());
+      inside = inside && std::abs(s.eps_geometric[i]) <= spec.tol_eps &&
+               std::abs(1.0 / x[Model::delta_hat(i)] - m.d) <= spec.tol_d * m.d;
+    }
+    if (!inside) last_out = t;
+  };
+  const auto r = integrate(m, m.initial_state(), opt, spec.backend, observe);
+  row.peak_speed = std::sqrt(peak_speed_sq);
+  row.t_end = r.t_end;
+  switch (r.status) {
+    case Status::completed:
+      row.fate = inside ? Fate::converged : Fate::undecided;
+      if (inside) row.t_converge = last_out;
+      break;
+    case Status::singular_set: row.fate = Fate::singular; break;
+    case Status::domain_exit: row.fate = Fate::domain_exit; break;
+    default: row.fate = Fate::failure; break;
+  }
+  if (row.fate != Fate::converged) row.reason = r.message;
+  return row;
+}
+
+}  // namespace comanip
