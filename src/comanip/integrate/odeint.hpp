@@ -7,7 +7,11 @@
 // (safety 0.9, growth <= 5 while e < 1/2, cut >= 0.2); it lives here because
 // odeint's controlled stepper copies uninitialised Eigen states on construction
 // (GCC -Wmaybe-uninitialized under -Werror).
-#include <boost/numeric/odeint.hpp>
+// Only the stepper and the algebra this backend uses: <boost/numeric/odeint.hpp> (all of
+// odeint) cost another 3.4 s of GCC's front end in every translation unit that includes
+// integrate.hpp (measured with -fsyntax-only on a loaded machine).
+#include <boost/numeric/odeint/algebra/vector_space_algebra.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
 #include <boost/numeric/odeint/external/eigen/eigen_algebra.hpp>
 #include <cmath>
 

@@ -1,9 +1,11 @@
+#include <Eigen/SVD>
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
 #include <stdexcept>
 
 #include "comanip/model/geometry.hpp"
+#include "comanip/model/narm.hpp"
 #include "comanip/model/narm_params.hpp"
 
 namespace comanip {
@@ -24,6 +26,11 @@ void positive(const std::string& name, double v) {
 }
 
 }  // namespace
+
+Eigen::MatrixXd null_space_basis(const Eigen::MatrixXd& G) {
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(G, Eigen::ComputeFullV);
+  return svd.matrixV().rightCols(G.cols() - G.rows());
+}
 
 double NArmParams::d() const {
   if (arms.size() < 2) return std::numeric_limits<double>::quiet_NaN();

@@ -21,7 +21,6 @@
 // The right-hand side is a template over the number type T with no branch on the state.
 #include <Eigen/Core>
 #include <Eigen/LU>  // inverse()
-#include <Eigen/SVD>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -91,6 +90,12 @@ struct NArmSnapshot {
   bool adapting;
 };
 
+/// An orthonormal basis of the null space of G (3 x n, rank 3): the last n - 3 columns
+/// of JacobiSVD's V. Not a template over N: one dynamic-size SVD in narm.cpp instead of a
+/// fixed-size one per N in every translation unit that builds an NArmModel<N> (those cost
+/// 72 s of GCC's front end for N = 2..6, measured with -fsyntax-only on a loaded machine).
+Eigen::MatrixXd null_space_basis(const Eigen::MatrixXd& G);
+
 namespace detail {
 template <int N>
 constexpr std::array<const char*, 3 * N> narm_event_names() {
@@ -156,8 +161,7 @@ struct NArmModel {
     }
     const Eigen::Matrix3d GGt = G_obj * G_obj.transpose();
     G_pinv_obj = G_obj.transpose() * GGt.inverse();
-    Eigen::JacobiSVD<Eigen::Matrix<double, 3, 2 * N>> svd(G_obj, Eigen::ComputeFullV);
-    Z_obj = svd.matrixV().template rightCols<M>();
+    Z_obj = null_space_basis(G_obj);
   }
 
   /// Object at the origin at angle phi_o0; arm i's estimate at phi_o0 + eps_i(0).
