@@ -5,6 +5,9 @@ file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM cli_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(comanip_commands STATIC ${cli_sources})
 target_link_libraries(comanip_commands PUBLIC comanip::comanip CLI11::CLI11 PRIVATE comanip_warnings)
+# CLI11 (header-only) and the config layer, parsed once for the ten subcommand files.
+target_precompile_headers(comanip_commands PRIVATE <CLI/CLI.hpp> <fmt/format.h>
+                          "${PROJECT_SOURCE_DIR}/src/comanip/io/config.hpp")
 # Where `comanip reproduce` and `forcemap --plot` find the studies (analysis/common.cpp):
 # installed beside bin/, else this source tree.
 file(RELATIVE_PATH studies_rel ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/comanip/studies)

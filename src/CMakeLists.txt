@@ -26,3 +26,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
                               COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl")
   target_link_libraries(comanip PRIVATE mvec)
 endif()
+# Headers most of the library's files parse, parsed once (docs/performance.md, "Build
+# time"). Not for the per-ISA lane files: they are compiled with their own -m flags and
+# must share no inline function with the plain x86-64 objects (integrate/batch.hpp).
+target_precompile_headers(comanip PRIVATE <Eigen/Core> <fmt/format.h>
+                          "${CMAKE_CURRENT_SOURCE_DIR}/comanip/integrate/integrate.hpp")
+set_source_files_properties(comanip/model/reduced_lanes_avx2.cpp comanip/model/reduced_lanes_avx512.cpp
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
