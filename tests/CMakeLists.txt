@@ -15,6 +15,11 @@ function(comanip_test name)
   if(COMANIP_MPI)
     target_compile_definitions(${name} PRIVATE COMANIP_TEST_MPI COMANIP_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   endif()
+  # Headers every test file pays for, parsed once per executable instead of once per file
+  # (docs/performance.md, "Build time"): GoogleTest, Eigen, fmt and the integrators
+  # (Boost.Odeint, CVODE, DOP853) behind integrate.hpp.
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <fmt/format.h>
+                            "${PROJECT_SOURCE_DIR}/src/comanip/integrate/integrate.hpp")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
