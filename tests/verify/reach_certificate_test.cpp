@@ -194,6 +194,27 @@ TEST(ReachCertificate, SmallRunHoldsAndUnsoundChangesAreRejected) {
     EXPECT_FALSE(r3.ok);
     EXPECT_NE(r3.message.find("exceeds the proven level"), std::string::npos) << r3.message;
   }
+  // the dynamics' delta recorded as one double (as if they used 1/d rounded, not the
+  // interval holding the exact 1/d): refused
+  for (const bool upper : {false, true}) {
+    auto lines = lines_of(run.text);
+    for (auto& l : lines)
+      if (l.rfind("param delta ", 0) == 0) {
+        char buf[96];
+        const auto t = fields(l);
+        const double lo = std::strtod(t[2].c_str(), nullptr), hi = std::strtod(t[3].c_str(), nullptr);
+        ASSERT_LT(lo, hi);
+        std::snprintf(buf, sizeof buf, "param delta %a %a", upper ? hi : lo, upper ? hi : lo);
+        l = buf;
+        break;
+      }
+    try {
+      check(join(lines));
+      ADD_FAILURE() << "a point delta was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("is not 1 / d outward rounded"), std::string::npos) << e.what();
+    }
+  }
   // a truncated certificate is malformed, not rejected
   EXPECT_THROW(check(run.text.substr(0, run.text.size() / 2)), std::invalid_argument);
   EXPECT_THROW(check("comanip-certificate 1\n"), std::invalid_argument);

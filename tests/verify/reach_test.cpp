@@ -1,6 +1,7 @@
 // Proven box fates (verify/reach.hpp): the paper's starts, a proof of failure, and
 // soundness against sampled (CVODE) fates of points of the proven boxes.
 #include <gtest/gtest.h>
+#include <mpfr.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -8,6 +9,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 
 #include "comanip/analysis/roa.hpp"
@@ -26,6 +28,77 @@ double level(const Config& c) { return certified_set(c.params, 40.0).level; }
 
 InitialBox around(double e1, double e2, double dh, double de, double dd) {
   return {{e1 - de, e2 - de, dh - dd}, {e1 + de, e2 + de, dh + dd}};
+}
+
+/// The dynamics' delta = 1/d is an interval holding the exact 1/d, checked two other
+/// ways: against 1/d in MPFR at 200 bits, and by exact products lo d < 1 < hi d (a
+/// product of two doubles is exact at 106 bits, MPFR says so by returning 0). It is the
+/// tightest such interval: its ends are adjacent doubles, and 1/d rounded to double (the
+/// floating-point models' delta) is one of them.
+TEST(Reach, DeltaIsAnIntervalHoldingTheExactInverseOfD) {
+  for (const double d : {0.485, 0.7, 1.0, 0.5, 1.3, 0.3, 2.0 / 3.0, 0.1}) {
+    SCOPED_TRACE(d);
+    ModelParams p = scenario("fig9").params;
+    p.plant.d = d;
+    const Interval delta = ReducedSeriesProblem(p).delta;
+    const double lo = delta.lo(), hi = delta.hi();
+    mpfr_t q, prod, one;  // NOLINT
+    mpfr_inits2(200, q, prod, one, static_cast<mpfr_ptr>(nullptr));
+    mpfr_set_d(one, 1.0, MPFR_RNDN);
+    // 1/d to 200 bits; exact (ternary 0) only for d = 2^k, when 1/d is a double
+    const bool exact = mpfr_div_d(q, one, d, MPFR_RNDN) == 0;
+    if (exact) {
+      EXPECT_EQ(lo, 1.0 / d);
+      EXPECT_EQ(hi, 1.0 / d);
+    } else {
+      EXPECT_LT(mpfr_cmp_d(q, hi), 0);
+      EXPECT_GT(mpfr_cmp_d(q, lo), 0);
+      for (const double end : {lo, hi}) {  // exact: lo d < 1 < hi d
+        EXPECT_EQ(mpfr_set_d(prod, end, MPFR_RNDN), 0);
+        EXPECT_EQ(mpfr_mul_d(prod, prod, d, MPFR_RNDN), 0);
+        EXPECT_EQ(mpfr_cmp_ui(prod, 1), end == lo ? -1 : 1) << end;
+      }
+      EXPECT_EQ(hi, std::nextafter(lo, HUGE_VAL));
+      EXPECT_TRUE(1.0 / d == lo || 1.0 / d == hi);
+    }
+    mpfr_clears(q, prod, one, static_cast<mpfr_ptr>(nullptr));
+  }
+}
+
+/// The interval delta changes a proof only in its enclosures' widths: against the same
+/// loop with delta the point 1/d rounded to double (the dynamics before), a point start
+/// of Fig. 9 takes the same steps over 8 s, and at every step end the two enclosures
+/// meet (both hold the solution with that double delta) and have widths within 10^-6
+/// of each other, relative, plus the width of the interval delta (one ulp of 1/d, the
+/// spread it adds where the enclosures are themselves a few ulps wide); the interval one
+/// is wider at some step.
+TEST(Reach, IntervalDeltaChangesOnlyTheEnclosureWidths) {
+  const Config c = scenario("fig9");
+  const ReducedSeriesProblem exact(c.params);
+  ReducedSeriesProblem rounded(c.params);
+  rounded.delta = Interval(1 / c.params.plant.d);
+  ASSERT_LT(width(rounded.delta), width(exact.delta));
+  ReachOptions o;
+  o.horizon = 8;
+  auto run = [&](const ReducedSeriesProblem& problem) {
+    std::vector<StepEnclosure<3>> steps;
+    prove_box(problem, around(0, 0, 0.2, 0, 0), 1e-9, o, [&](const StepEnclosure<3>& s) { steps.push_back(s); });
+    return steps;
+  };
+  const auto a = run(exact), b = run(rounded);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 5u);
+  bool wider = false;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].t1, b[k].t1);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_FALSE(intersect(a[k].end[i], b[k].end[i]).is_empty()) << k << " " << i;
+      const double wa = width(a[k].end[i]), wb = width(b[k].end[i]);
+      EXPECT_NEAR(wa, wb, 1e-6 * wb + width(exact.delta)) << k << " " << i;
+      wider = wider || wa > wb;
+    }
+  }
+  EXPECT_TRUE(wider);
 }
 
 TEST(Reach, Fig8StartLiesInTheCertifiedSetAtTimeZero) {

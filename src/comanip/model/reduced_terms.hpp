@@ -24,8 +24,10 @@ struct ReducedRates {
 
 /// The error dynamics while the adaptive law runs (39), from psi = d phi_dot_o (33)-(34);
 /// any number type (double, the SIMD lanes, the validated integrator's Taylor series).
-template <class T, class Out>
-COMANIP_CLOSED_FORM void adaptive_law(const T& eps1, const T& eps2, const T& delta_hat, const T& ps, double delta,
+/// delta = 1/d is a double (1/d rounded, the floating-point models) or, for the
+/// validated integrators, a T holding an interval that contains the exact 1/d.
+template <class T, class D, class Out>
+COMANIP_CLOSED_FORM void adaptive_law(const T& eps1, const T& eps2, const T& delta_hat, const T& ps, const D& delta,
                                       const Adaptation& a, Out&& eps1_dot, Out&& eps2_dot, Out&& delta_hat_dot) {
   eps1_dot = (delta_hat - delta) * ps - a.k_eps1 * eps1;  // (39)
   eps2_dot = (delta_hat - delta) * ps - a.k_eps2 * eps2;

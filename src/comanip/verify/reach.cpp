@@ -12,8 +12,11 @@
 
 namespace comanip::verify {
 
-ReducedSeriesProblem::ReducedSeriesProblem(ModelParams params) : p(std::move(params)), delta(1.0 / p.plant.d) {
+Interval ReducedSeriesProblem::inverse_of(double d) { return Interval(1.0) / Interval(d); }
+
+ReducedSeriesProblem::ReducedSeriesProblem(ModelParams params) : p(std::move(params)) {
   p.validate();
+  delta = inverse_of(p.plant.d);
   if (!p.adapt.enabled || p.adapt.t_on > 0 || std::isfinite(p.adapt.t_off))
     throw std::invalid_argument(fmt::format(
         "validated integration needs the adaptive law on from t = 0 and never off, got adapt.t_on = {}, adapt.t_off = {}",
@@ -80,8 +83,7 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
   BoxOutcome out;
   const ModelParams& p = problem.p;
   const Interval half_pi = Interval::pi() / 2.0;
-  // V_w with delta enclosing both 1/d and the double the dynamics use
-  const Interval delta = hull(Interval(1.0) / Interval(p.plant.d), Interval(problem.delta));
+  const Interval& delta = problem.delta;  // V_w's delta: the dynamics' interval, holding the exact 1/d
   const Interval level(c_lo);
   const bool sensing = !o.ideal_sensing;
 

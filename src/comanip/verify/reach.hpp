@@ -16,8 +16,10 @@
 //
 // Scope: the adaptive law must be on from t = 0 and never off, v_o^d constant and
 // phi_dot^d constant or a sinusoid (the series of other signals are not written);
-// otherwise std::invalid_argument. The dynamics use delta = 1/d rounded to double,
-// as every floating-point integrator of comanip does.
+// otherwise std::invalid_argument. The dynamics use delta = 1/d as an interval
+// (outward rounded, it holds the exact 1/d), so every enclosure holds the solutions of
+// the exact loop (39), as c_lo is proved for it; the floating-point integrators use
+// 1/d rounded to double (docs/prove.md §1).
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -40,7 +42,10 @@ namespace comanip::verify {
 struct ReducedSeriesProblem {
   static constexpr int dim = 3;
   ModelParams p;
-  double delta = 0;
+  Interval delta;  ///< 1/d, outward rounded: holds the exact 1/d
+
+  /// 1/d as an interval: MPFI's division of the point d, outward rounded.
+  static Interval inverse_of(double d);
 
   explicit ReducedSeriesProblem(ModelParams params);  ///< throws std::invalid_argument outside the scope
 
@@ -55,7 +60,8 @@ struct ReducedSeriesProblem {
     const Series<C> w = signal(p.motion.phi_dot, t);
     const Errors<Series<C>> e{x[0], x[1], 0.5 * w / x[2], p.motion.v_o.value};  // (17), (32)
     const Series<C> ps = psi(e, p.force, p.variants.psi);
-    adaptive_law(x[0], x[1], x[2], ps, delta, p.adapt, dx[0], dx[1], dx[2]);
+    const Series<C> dl(x[2].size(), C(delta));  // the constant interval 1/d
+    adaptive_law(x[0], x[1], x[2], ps, dl, p.adapt, dx[0], dx[1], dx[2]);
   }
 
   /// phi_dot^d over the time interval t.

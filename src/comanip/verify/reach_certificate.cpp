@@ -46,11 +46,11 @@ const char* signal_kind(const Signal& s) {
 void write_reach_certificate(const ReachCertificateInput& in, const std::vector<ProvenBox>& leaves, std::ostream& out) {
   if (in.problem == nullptr) throw std::invalid_argument("reach certificate: no problem");
   const ModelParams& p = in.problem->p;
-  out << "comanip-reach-certificate 1\n";
+  out << "comanip-reach-certificate 2\n";
   out << "arithmetic " << arithmetic_description() << "\n";
   auto param = [&](const char* name, double v) { out << fmt::format("param {} {:a}\n", name, v); };
   param("d", p.plant.d);
-  param("delta", in.problem->delta);
+  out << fmt::format("param delta {}\n", hex(in.problem->delta));  // the interval 1/d the dynamics use
   param("k_eps1", p.adapt.k_eps1);
   param("k_eps2", p.adapt.k_eps2);
   param("k_delta", p.adapt.k_delta);

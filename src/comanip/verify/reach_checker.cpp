@@ -78,7 +78,6 @@ Iv& operator-=(Iv& a, const Iv& b) { return a = a - b; }
 Iv sin(const Iv& a) { return make([&](mpfi_ptr r) { mpfi_sin(r, a.x); }); }
 Iv cos(const Iv& a) { return make([&](mpfi_ptr r) { mpfi_cos(r, a.x); }); }
 Iv sqr(const Iv& a) { return make([&](mpfi_ptr r) { mpfi_sqr(r, a.x); }); }
-Iv hull(const Iv& a, const Iv& b) { return make([&](mpfi_ptr r) { mpfi_union(r, a.x, b.x); }); }
 Iv intersect(const Iv& a, const Iv& b) { return make([&](mpfi_ptr r) { mpfi_intersect(r, a.x, b.x); }); }
 bool inside(const Iv& a, const Iv& b) { return !a.nan() && !b.nan() && b.lo() <= a.lo() && a.hi() <= b.hi(); }
 bool maybe_zero(const Iv& a) { return a.nan() || (a.lo() <= 0 && 0 <= a.hi()); }
@@ -344,7 +343,8 @@ struct Loop {
   ForceControl force;
   Adaptation adapt;
   Variants::Psi psi_variant = Variants::Psi::derived;
-  double delta = 0, v_o = 0;
+  Iv delta;  // 1/d, outward rounded (holds the exact 1/d)
+  double v_o = 0;
   bool sinusoid = false;
   double w_value = 0, w_amplitude = 0, w_omega = 0, w_phase = 0;
 
@@ -358,7 +358,8 @@ struct Loop {
     const Ser<C> w = phi_dot(t);
     const Errors<Ser<C>> e{x[0], x[1], 0.5 * w / x[2], v_o};  // v_omega_hat = phi_dot^d / (2 delta_hat) (17), (32)
     const Ser<C> ps = psi(e, force, psi_variant);              // (33)-(35)
-    adaptive_law(x[0], x[1], x[2], ps, delta, adapt, dx[0], dx[1], dx[2]);  // (39)
+    const Ser<C> dl(x[2].size(), C(delta));                    // the constant interval 1/d
+    adaptive_law(x[0], x[1], x[2], ps, dl, adapt, dx[0], dx[1], dx[2]);  // (39)
   }
   Iv force_at(const V3& x, const Iv& t) const {  // f (23) over states x and times t
     const Iv w = phi_dot(Ser<Iv>(1, t)).c[0];
@@ -651,7 +652,11 @@ ReachCheckResult check_reach_certificate(std::istream& in) {
   r.expect(0, "arithmetic");
   Loop loop;
   res.d = r.param("d");
-  loop.delta = r.param("delta");
+  r.next("param delta");
+  r.expect(0, "param");
+  r.expect(1, "delta");
+  r.count(4);
+  const Iv delta_recorded = r.interval(2);
   res.k_eps1 = loop.adapt.k_eps1 = r.param("k_eps1");
   res.k_eps2 = loop.adapt.k_eps2 = r.param("k_eps2");
   res.k_delta = loop.adapt.k_delta = r.param("k_delta");
@@ -685,7 +690,10 @@ ReachCheckResult check_reach_certificate(std::istream& in) {
   if (!(order_d >= 1 && order_d <= 40) || order_d != std::floor(order_d)) r.fail("order must be an integer 1..40");
   const int order = static_cast<int>(order_d);
   if (!(res.d > 0) || !(res.k_delta > 0)) r.fail("d and k_delta must be > 0");
-  if (loop.delta != 1.0 / res.d) r.fail(fmt::format("delta {:a} is not 1 / d rounded to double", loop.delta));
+  loop.delta = Iv(1.0) / Iv(res.d);  // its own 1/d, outward rounded; the recorded one must be the same
+  if (delta_recorded.lo() != loop.delta.lo() || delta_recorded.hi() != loop.delta.hi())
+    r.fail(fmt::format("delta [{:a}, {:a}] is not 1 / d outward rounded, [{:a}, {:a}]", delta_recorded.lo(),
+                       delta_recorded.hi(), loop.delta.lo(), loop.delta.hi()));
   r.next("root");
   r.expect(0, "root");
   r.count(7);
@@ -719,7 +727,7 @@ ReachCheckResult check_reach_certificate(std::istream& in) {
   Iv pi;
   mpfi_const_pi(pi.x);
   const Iv half_pi = pi / 2.0, minus_half_pi = -half_pi;
-  const Iv delta_v = hull(Iv(1.0) / Iv(res.d), Iv(loop.delta));  // V_w's delta: 1/d and the dynamics' double
+  const Iv& delta_v = loop.delta;  // V_w's delta: the dynamics' interval 1/d
   const Iv c_lo(res.c_lo);
   auto inside_domain = [&](const V3& x) {
     return below(minus_half_pi, x[0]) && below(x[0], half_pi) && below(minus_half_pi, x[1]) && below(x[1], half_pi) &&

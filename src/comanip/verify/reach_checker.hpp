@@ -38,7 +38,7 @@ struct ReachCheckResult {
 };
 
 /// The first line of a certificate of proven boxes.
-inline constexpr const char* reach_certificate_header = "comanip-reach-certificate 1";
+inline constexpr const char* reach_certificate_header = "comanip-reach-certificate 2";
 
 /// Throws std::invalid_argument (one line, with the line number) when the text is
 /// malformed or truncated; returns ok = false, naming the box and step, when a claim
