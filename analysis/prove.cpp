@@ -1,12 +1,14 @@
 // `comanip prove`: proven fates of boxes of initial states (eps1(0), eps2(0), d_hat(0))
 // by validated integration of the reduced closed loop (39) into the proven certified
 // set (verify/reach.hpp, docs/prove.md). Writes the leaf boxes of the bisection with
-// their fates and volumes; --trace writes the root box's enclosure step by step.
+// their fates and volumes; --trace writes the root box's enclosure step by step;
+// --timing a wall-clock and CPU time stamp for every node of the bisection as it finishes.
 #include <fmt/format.h>
 
 #include <unistd.h>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -33,7 +35,7 @@ namespace {
 struct ProveOptions {
   ConfigOptions config;
   StartBoxOptions box;
-  std::string out = "prove.csv", trace, certificate;
+  std::string out = "prove.csv", trace, certificate, timing;
   double horizon = 300, h_max = 0.5, max_width = 4, after_touch = 5;
   int order = 8, depth = 6, threads = 1;
   bool ideal_sensing = false, resume = false;
@@ -101,7 +103,21 @@ std::map<std::string, std::optional<verify::BoxOutcome>> read_journal(const std:
   return known;
 }
 
+/// The CPU time of this process so far [s] (every thread).
+double process_cpu_seconds() {
+  timespec ts{};
+  if (clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) != 0) return std::nan("");
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 int run_prove(const ProveOptions& o) {
+  const auto command_start = std::chrono::steady_clock::now();
+  const double cpu_start = process_cpu_seconds();
+  auto since_start = [&] {
+    return std::pair<double, double>{
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - command_start).count(),
+        process_cpu_seconds() - cpu_start};
+  };
   const Config c = o.config.build();
   verify::ReachOptions ro;
   ro.horizon = o.horizon;
@@ -161,6 +177,24 @@ int run_prove(const ProveOptions& o) {
   const CertifiedSet cert = certified_set(c.params, horizon_c, o.ideal_sensing);
   if (!(cert.level > 0)) throw std::invalid_argument(fmt::format("no certified set to reach: {}", cert.method));
   fmt::print(stderr, "comanip prove: c_lo = {:.9g}; boxes ...\n", cert.level);
+  // --timing: every node of the tree proved in this run, as it finishes (flushed line by line,
+  // so a run stopped early keeps its time stamps); times from the start of the command
+  std::FILE* timing = nullptr;
+  if (!o.timing.empty()) {
+    timing = std::fopen(o.timing.c_str(), "wb");
+    if (!timing) throw std::invalid_argument(fmt::format("cannot write '{}'", o.timing));
+    const auto [wall, cpu] = since_start();
+    std::fputs(fmt::format("# comanip prove --timing: one line per node of the bisection proved in this run, in the "
+                           "order they finished\n# threads: {}\n# c_lo proof done: wall_s {:.6f}, cpu_s {:.6f}\n"
+                           "# wall_s, cpu_s: wall-clock and process CPU seconds since the command started\n"
+                           "# eps1_lo .. d_hat_hi: a leaf's box (rad, rad, m), as in --out\n"
+                           "path,depth,node,fate,volume_fraction,wall_s,cpu_s,eps1_lo,eps1_hi,eps2_lo,eps2_hi,d_hat_lo,"
+                           "d_hat_hi\n",
+                           ro.threads, wall, cpu)
+                   .c_str(),
+               timing);
+    std::fflush(timing);
+  }
 
   const auto start = std::chrono::steady_clock::now();
   auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
@@ -186,6 +220,21 @@ int run_prove(const ProveOptions& o) {
   if (!jf) throw std::invalid_argument(fmt::format("cannot write '{}'", partial));
   if (!o.resume) std::fputs(head.c_str(), jf);
   journal.record = [&](const std::string& path, const verify::ProvenBox* leaf) {
+    if (timing) {
+      const auto [wall, cpu] = since_start();
+      std::string box = ",,,,,";
+      if (leaf) {
+        const auto& b = leaf->box;
+        box = fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", b.lo[0], b.hi[0], b.lo[1], b.hi[1], b.lo[2],
+                          b.hi[2]);
+      }
+      std::fputs(fmt::format("r{},{},{},{},{:.17g},{:.6f},{:.6f},{}\n", path, path.size(), leaf ? "leaf" : "split",
+                             leaf ? to_string(leaf->outcome.fate) : "unresolved",
+                             leaf && root.volume() > 0 ? leaf->box.volume() / root.volume() : 0.0, wall, cpu, box)
+                     .c_str(),
+                 timing);
+      std::fflush(timing);
+    }
     if (!leaf) {
       std::fprintf(jf, "split r%s\n", path.c_str());
     } else {
@@ -212,6 +261,7 @@ int run_prove(const ProveOptions& o) {
     }
   }, &journal);
   if (std::fclose(jf) != 0) throw std::runtime_error(fmt::format("writing '{}' failed", partial));
+  if (timing && std::fclose(timing) != 0) throw std::runtime_error(fmt::format("writing '{}' failed", o.timing));
   const double elapsed = seconds();
 
   double vol[3]{};
@@ -269,6 +319,8 @@ std::function<int()> add_prove(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--ideal-sensing", o->ideal_sensing, "the arms know eps exactly: f = 0 is no singular set");
   sub->add_option("--trace", o->trace, "also write the root box's enclosure at every step to this CSV");
+  sub->add_option("--timing", o->timing,
+                  "also write a wall-clock and CPU time stamp for every node of the bisection as it finishes to this CSV");
   sub->add_option("--out", o->out, "output CSV of the leaf boxes")->capture_default_str();
   sub->add_flag("--resume", o->resume, "continue OUT.partial from an interrupted run with the same settings");
   sub->add_option("--certificate", o->certificate,

@@ -2,7 +2,9 @@
 """Proven box fates (comanip prove CSV) against sampled fates (comanip roa CSV).
 
 Usage: compare.py PROVE.csv ROA.csv
-Prints, for every sample inside a leaf box, the table proven fate x sampled fate, and
+PROVE.csv is the --out CSV of comanip prove or its --timing file (whose leaf rows carry
+their boxes: the leaves of a run stopped early). Prints, for every sample inside a leaf
+box, the table proven fate x sampled fate, the samples in no leaf box, and
 exits 1 if a sample that ends singular or outside the domain lies in a box proven to
 converge, or a converged (or certified) sample lies in a box proven to fail.
 """
@@ -18,10 +20,10 @@ def rows(path):
 
 
 def main():
-    boxes = rows(sys.argv[1])
+    boxes = [b for b in rows(sys.argv[1]) if b.get("eps1_lo")]  # a --timing file's splits have no box
     samples = rows(sys.argv[2])
     table = Counter()
-    bad = 0
+    bad = outside = 0
     for s in samples:
         p = (math.radians(float(s["eps1_deg"])), math.radians(float(s["eps2_deg"])), float(s["d_hat"]))
         for b in boxes:
@@ -34,8 +36,11 @@ def main():
                 if b["fate"] == "fails" and s["fate"] in ("converged", "certified"):
                     bad += 1
                 break
+        else:
+            outside += 1
     for (proven, sampled), n in sorted(table.items()):
         print(f"proven {proven:<11} sampled {sampled:<12} {n}")
+    print(f"samples in no leaf box {outside}")
     print(f"contradictions {bad}")
     return 1 if bad else 0
 

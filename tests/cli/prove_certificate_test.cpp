@@ -5,12 +5,19 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli/cli_fixture.hpp"
 
 namespace {
 
 using namespace comanip_cli_test;
+
+constexpr double deg = std::numbers::pi / 180;
 
 /// A hex float one ulp up.
 std::string fmt_ulp_up(const std::string& hex) {
@@ -72,6 +79,64 @@ TEST_F(Cli, ProveResumesAPartialFileToTheSameBytes) {
   fs::remove(dir / "K.csv.partial");
   expect_bad_input(region + " --resume --out K.csv", "no partial file");
   expect_bad_input(region + " --resume --out K.csv --certificate K.cert", "--resume cannot write a --certificate");
+}
+
+/// --timing: one line per node of the tree as it finishes; its leaves are the CSV's leaves
+/// (the same depths and fates), their volume fractions add up to 1, and the time stamps
+/// never decrease.
+TEST_F(Cli, ProveTimingStampsEveryNode) {
+  const Outcome a = run(
+      "prove --scenario fig8 --ideal-sensing --eps1-deg 12:30 --eps2-deg 12:30 --d-hat 0.6:0.8 --depth 2 --horizon 30 "
+      "--out P.csv --timing T.csv");
+  ASSERT_EQ(a.status, 0) << a.err;
+  std::multiset<std::string> csv_leaves, timed_leaves;
+  {
+    std::istringstream in(slurp(dir / "P.csv"));
+    std::string line;
+    while (std::getline(in, line) && line.rfind("index,", 0) != 0) {}
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::istringstream ls(line);
+      for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+      ASSERT_GE(f.size(), 10u) << line;
+      csv_leaves.insert(f[1] + " " + f[9]);  // depth fate
+    }
+  }
+  std::istringstream in(slurp(dir / "T.csv"));
+  std::string line;
+  while (std::getline(in, line) && line.rfind("path,", 0) != 0) EXPECT_EQ(line[0], '#') << line;
+  EXPECT_EQ(line,
+            "path,depth,node,fate,volume_fraction,wall_s,cpu_s,eps1_lo,eps1_hi,eps2_lo,eps2_hi,d_hat_lo,d_hat_hi");
+  double fraction = 0, wall = 0, cpu = 0;
+  long nodes = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::istringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    if (f.size() == 12u && line.back() == ',') f.emplace_back();  // a split's empty box (getline drops the last)
+    ASSERT_EQ(f.size(), 13u) << line;
+    ++nodes;
+    EXPECT_EQ(f[0].size(), std::stoul(f[1]) + 1) << line;  // "r" and one digit per level
+    const double w = std::stod(f[5]), c = std::stod(f[6]);
+    EXPECT_GE(w, wall) << line;
+    EXPECT_GE(c, cpu) << line;
+    wall = w;
+    cpu = c;
+    if (f[2] == "leaf") {
+      timed_leaves.insert(f[1] + " " + f[3]);
+      fraction += std::stod(f[4]);
+      double volume = 1;  // its box's volume over the root's (0.3142 rad square, 0.2 m)
+      for (int i = 0; i < 3; ++i) volume *= std::stod(f[8 + 2 * i]) - std::stod(f[7 + 2 * i]);
+      EXPECT_NEAR(std::stod(f[4]), volume / (18 * deg * 18 * deg * 0.2), 1e-12) << line;
+    } else {
+      EXPECT_EQ(f[2], "split");
+      EXPECT_EQ(f[7], "") << line;
+    }
+  }
+  EXPECT_EQ(timed_leaves, csv_leaves);
+  EXPECT_GT(nodes, static_cast<long>(csv_leaves.size()));  // the splits too
+  EXPECT_NEAR(fraction, 1.0, 1e-12);
+  EXPECT_GT(cpu, 0.0);
 }
 
 }  // namespace
