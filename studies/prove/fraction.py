@@ -4,9 +4,9 @@ that `comanip prove --timing` writes for every node of the bisection as it finis
 
 Usage: fraction.py OUT.png LABEL=TIMING.csv [LABEL=TIMING.csv ...]
 
-Left: the volume fraction of the box proven to converge (solid) and proven to converge
-or to fail (dashed) against the wall-clock time and the process CPU time since the
-command started (the c_lo proof included). Right: the same fractions against the split
+Left: the volume fraction of the box proven to converge against the wall-clock time
+(solid) and the process CPU time (dotted) since the command started (the c_lo proof
+included; log scale); dashed, where some box is proven to fail, converge or fail. Right: the same fractions against the split
 depth: the bisection proves one depth after another, so the fraction at depth k is that
 of the leaves of depth <= k, which is what `--depth k` would report. A run stopped before
 its last depth finished (its leaves' volumes do not add up to 1) shows that depth only in
@@ -67,24 +67,22 @@ def main():
     out = sys.argv[1]
     plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3})
     fig, (ax_t, ax_d) = plt.subplots(1, 2, figsize=(11, 4.6), dpi=100)
-    colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
+    colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
     for i, arg in enumerate(sys.argv[2:]):
         label, _, path = arg.partition("=")
         proof, nodes = read(path)
         timeline, rows, complete = curves(nodes)
         colour = colours[i % len(colours)]
-        wall = [proof[0]] + [t[0] for t in timeline]
-        cpu = [proof[1]] + [t[1] for t in timeline]
-        conv = [0.0] + [100 * t[2] for t in timeline]
-        proven = [0.0] + [100 * t[3] for t in timeline]
-        ax_t.step(wall, conv, where="post", color=colour, label=f"{label}: converges, wall clock")
-        ax_t.step(cpu, conv, where="post", color=colour, alpha=0.45, linestyle=":",
-                  label=f"{label}: converges, CPU time")
+        start = [(proof[0], proof[1], 0.0, 0.0)] if proof[1] > 0 else []  # log axes: no zero time
+        points = start + timeline
+        wall, cpu = [t[0] for t in points], [t[1] for t in points]
+        conv, proven = [100 * t[2] for t in points], [100 * t[3] for t in points]
+        ax_t.step(wall, conv, where="post", color=colour, label=label)
+        ax_t.step(cpu, conv, where="post", color=colour, linewidth=0.8, linestyle=":")
         if any(p != c for p, c in zip(proven, conv)):
-            ax_t.step(wall, proven, where="post", color=colour, linestyle="--",
-                      label=f"{label}: converges or fails, wall clock")
+            ax_t.step(wall, proven, where="post", color=colour, linestyle="--", label=f"{label}: converges or fails")
         depth = [r[0] for r in rows]
-        ax_d.plot(depth, [100 * r[2] for r in rows], "o-", color=colour, label=f"{label}: converges")
+        ax_d.plot(depth, [100 * r[2] for r in rows], "o-", color=colour, markersize=4, label=label)
         if any(r[3] > 0 for r in rows):
             ax_d.plot(depth, [100 * (r[2] + r[3]) for r in rows], "s--", color=colour,
                       label=f"{label}: converges or fails")
@@ -98,14 +96,15 @@ def main():
             last = timeline[-1]
             print(f"| (stopped) | | {100 * last[2]:.2f} % | {100 * (last[3] - last[2]):.2f} % | | {last[0]:.1f} s |"
                   f" {last[1]:.1f} s |")
-    ax_t.set_xlabel("time since the command started [s] (c_lo proof included)")
-    ax_t.set_ylabel("volume of the box proven [%]")
+    ax_t.set_xscale("log")
+    ax_t.set_xlabel("time since the command started [s]: wall clock (solid), CPU (dotted)")
+    ax_t.set_ylabel("volume of the box proven to converge [%]")
     ax_t.set_ylim(0, 100)
-    ax_t.legend(fontsize=7, loc="lower right")
+    ax_t.legend(fontsize=7, loc="upper left")
     ax_d.set_xlabel("split depth")
-    ax_d.set_ylabel("volume of the box proven [%]")
+    ax_d.set_ylabel("volume of the box proven to converge [%]")
     ax_d.set_ylim(0, 100)
-    ax_d.legend(fontsize=7, loc="lower right")
+    ax_d.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     print(f"wrote {out}", file=sys.stderr)
