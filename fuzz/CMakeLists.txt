@@ -13,3 +13,7 @@ target_link_options(cli_fuzz PRIVATE -fsanitize=fuzzer)
 add_executable(certificate_fuzz certificate_fuzz.cpp)
 target_link_libraries(certificate_fuzz PRIVATE comanip::comanip comanip_warnings)
 target_link_options(certificate_fuzz PRIVATE -fsanitize=fuzzer)
+
+add_executable(reach_certificate_fuzz reach_certificate_fuzz.cpp)
+target_link_libraries(reach_certificate_fuzz PRIVATE comanip::comanip comanip_warnings)
+target_link_options(reach_certificate_fuzz PRIVATE -fsanitize=fuzzer)

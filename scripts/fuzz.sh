@@ -10,9 +10,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-20}
 cmake --preset asan >/dev/null
-cmake --build --preset asan --target config_fuzz cli_fuzz certificate_fuzz
+cmake --build --preset asan --target config_fuzz cli_fuzz certificate_fuzz reach_certificate_fuzz
 mkdir -p build-asan/artifacts
-for target in config cli certificate; do
+for target in config cli certificate reach_certificate; do
   new=build-asan/new-corpus/$target
   mkdir -p "$new"
   dict=()
