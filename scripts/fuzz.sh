@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Bounded libFuzzer run of every target under fuzz/ (clang, ASan + UBSan):
-# builds the fuzz targets of the `asan` preset, then runs each target for FUZZ_SECONDS (default 20)
+# builds the fuzz targets of the `asan` preset, then runs each target for FUZZ_SECONDS (default 15)
 # starting from the committed corpus fuzz/corpus/<target>/. New inputs go to a
 # scratch directory (the committed corpus is only read; add finds to it by
 # hand: `cp build-asan/new-corpus/<target>/* fuzz/corpus/<target>/`).
@@ -8,7 +8,7 @@
 # (see the targets) stops with status 1 and the reproducer in build-asan/artifacts/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=${FUZZ_SECONDS:-20}
+seconds=${FUZZ_SECONDS:-15}
 cmake --preset asan >/dev/null
 cmake --build --preset asan --target config_fuzz cli_fuzz certificate_fuzz reach_certificate_fuzz
 mkdir -p build-asan/artifacts

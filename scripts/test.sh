@@ -4,7 +4,7 @@
 # AddressSanitizer + UndefinedBehaviorSanitizer, -Werror) builds the same
 # suite and the libFuzzer targets and runs the suite again; then a bounded
 # libFuzzer run of the TOML config loader and the command-line parser from the
-# committed corpus (scripts/fuzz.sh, FUZZ_SECONDS each, default 20).
+# committed corpus (scripts/fuzz.sh, FUZZ_SECONDS each, default 15).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$SECONDS
