@@ -72,15 +72,18 @@ set_tests_properties(Install.PrefixExampleAndReproduce PROPERTIES TIMEOUT 600 EN
 if(TARGET verify_tests)
   target_link_libraries(verify_tests PRIVATE comanip_mpfi)
 endif()
-# The test problems as lanes models (integrate/lane_problems.hpp), one object per
-# ISA (stubs where the CPU family has no AVX2: the lanes are then unavailable).
-add_library(lane_problems OBJECT integrate/lane_problems_avx2.cpp integrate/lane_problems_avx512.cpp)
+# The test problems as lanes models (integrate/lane_problems.hpp) and the lanes'
+# interval type (integrate/lane_interval_check.hpp), one object per ISA (stubs
+# where the CPU family has no AVX2: the lanes are then unavailable).
+add_library(lane_problems OBJECT integrate/lane_problems_avx2.cpp integrate/lane_problems_avx512.cpp
+                                 integrate/lane_interval_avx2.cpp integrate/lane_interval_avx512.cpp)
 target_link_libraries(lane_problems PRIVATE comanip::comanip comanip_warnings)
 target_include_directories(lane_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(integrate_tests PRIVATE lane_problems)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  set_source_files_properties(integrate/lane_problems_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-  set_source_files_properties(integrate/lane_problems_avx512.cpp PROPERTIES
+  set_source_files_properties(integrate/lane_problems_avx2.cpp integrate/lane_interval_avx2.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(integrate/lane_problems_avx512.cpp integrate/lane_interval_avx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl")
   target_link_libraries(integrate_tests PRIVATE mvec)
 endif()

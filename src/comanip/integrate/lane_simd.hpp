@@ -7,7 +7,7 @@
 // Everything here is in an unnamed namespace inside comanip::batch::COMANIP_LANE_NS,
 // so no function is shared with code for another instruction set.
 //   V, M          a register of W doubles, a lane mask (all ones or zero per lane)
-//   splat, sel, vabs, vmin, vmax, vsqrt, vpow, is_finite, any
+//   splat, sel, vabs, vmin, vmax (one instruction each), vsqrt, vpow, is_finite, any
 //   vsincos       sin and cos of every lane (own polynomial; libmvec past 1e5)
 //   near_sincos   sin and cos of a + d from those of a (|d| <= 1/16), else vsincos
 //   Vec<n>        n registers: a state, a stage, a box's half-widths
@@ -69,8 +69,16 @@ V sel(C c, V a, V b) {
   return (V)(((M)a & m) | ((M)b & ~m));
 }
 V vabs(V x) { return (V)((M)x & (M{} + 0x7fffffffffffffffLL)); }
-V vmin(V a, V b) { return sel(b < a, b, a); }  // std::min(a, b)
-V vmax(V a, V b) { return sel(a < b, b, a); }  // std::max(a, b)
+/// std::min(a, b) and std::max(a, b) per lane (a where unordered), as one
+/// instruction: minpd(x, y) and maxpd(x, y) return y unless x < y (x > y).
+#if COMANIP_LANE_WIDTH == 8
+// (the masked forms: GCC 12's unmasked ones warn of an uninitialized operand)
+V vmin(V a, V b) { return (V)_mm512_mask_min_pd((__m512d)a, 0xff, (__m512d)b, (__m512d)a); }
+V vmax(V a, V b) { return (V)_mm512_mask_max_pd((__m512d)a, 0xff, (__m512d)b, (__m512d)a); }
+#else
+V vmin(V a, V b) { return (V)_mm256_min_pd((__m256d)b, (__m256d)a); }
+V vmax(V a, V b) { return (V)_mm256_max_pd((__m256d)b, (__m256d)a); }
+#endif
 M is_finite(V x) { return mask(vabs(x) < splat(__builtin_inf())); }  // false for NaN and inf
 /// Some lane of m set (its sign bits, as masks are all ones or zero).
 bool any(M m) {
