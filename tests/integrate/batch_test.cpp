@@ -4,6 +4,8 @@
 // lanes against the scalar backend: tests/analysis/roa_test.cpp.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <random>
@@ -13,6 +15,7 @@
 #include "comanip/model/reduced_lanes.hpp"
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/io/scenarios.hpp"
+#include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
 
 namespace comanip {
@@ -116,6 +119,107 @@ TEST(Lanes, RightHandSideIsTheReducedModel) {
           EXPECT_NEAR(dx[4 * i + j], ref[j], 1e-13 * std::max(1.0, std::abs(ref[j])))
               << batch::kernel_name(k) << " point " << i << " component " << j;
       }
+    }
+  }
+}
+
+// The event screen and the stage bounds (ReducedLanes::screen, fbound: the
+// model's templates on the lanes' interval type) against the double model at
+// random boxes x0 +- r during [t, t + h]: where the screen passes a box, no
+// event of RoaModel (ClosedLoopEvents' four, V_w - c*) changes sign at 1000
+// sampled points of it (its centre and corners among them), and the bounds
+// are >= |f_i| of ReducedModel::rhs at every sampled point of every box.
+// Motions: fig8's, and a sinusoidal v_o^d (the motion's range over the step);
+// the adaptive law on, and off after t_off (18).
+TEST(Lanes, ScreenPassesOnlyBoxesWithoutSignChanges) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  struct Case {
+    bool sinusoid, adapting, ideal, printed;
+  };
+  for (const Case cs : {Case{false, true, false, false}, Case{true, true, false, true}, Case{true, false, false, false},
+                        Case{false, true, true, false}}) {
+    Config c = scenario("fig8");
+    if (cs.sinusoid) c.params.motion.v_o = Signal::sinusoid(0.04, 0.7, 0.3, 0.01);
+    if (!cs.adapting) c.params.adapt.t_off = 1.0;
+    c.params.variants.psi = cs.printed ? Variants::Psi::printed : Variants::Psi::derived;
+    const double level = 0.15;
+    const auto prob = batch_problem(c.params, c.integrator, Backend::dop853, level, cs.ideal);
+    ASSERT_TRUE(prob);
+    const ReducedModel m(c.params);
+    const double delta = 1.0 / c.params.plant.d;
+    auto events = [&](double t, const ReducedModel::State& x, std::array<double, 5>& g) {
+      std::array<double, ReducedModel::n_events> base{};
+      m.events(t, x, base);
+      std::copy(base.begin(), base.end(), g.begin());
+      if (cs.ideal) g[3] = 1.0;
+      g[4] = level_event(x[0], x[1], x[2], delta, c.params.adapt.k_delta, level, c.params.adapt.active(t));
+    };
+    std::mt19937_64 rng(21);
+    std::uniform_real_distribution<double> e(-1.4, 1.4), dh(0.2, 4.0), u(0.0, 1.0);
+    auto lg = [&](double a, double b) { return std::pow(10.0, a + (b - a) * u(rng)); };
+    const long n = 203;  // boxes, not a multiple of the lanes
+    std::vector<double> t, h, x0, r;
+    for (long i = 0; i < n; ++i) {
+      const double hi = lg(-3, 0);
+      t.push_back(cs.adapting ? 20 * u(rng) : 1.0 + 20 * u(rng));
+      h.push_back(hi);
+      x0.insert(x0.end(), {e(rng), e(rng), dh(rng), e(rng)});
+      const double scale = lg(-4, 0);
+      r.insert(r.end(), {scale * lg(-1, 0), scale * lg(-1, 0), scale * lg(-1, 0), scale});
+    }
+    for (batch::Kernel k : kernels()) {
+      std::vector<int> ok(n);
+      std::vector<double> K(3 * n);
+      batch::screen(*prob, t.data(), h.data(), x0.data(), r.data(), ok.data(), K.data(), n, k);
+      long passed = 0, changes = 0, wrong = 0, under = 0;
+      double worst_ratio = 0;  // max over boxes of max|f_i| / K_i (<= 1)
+      std::mt19937_64 pts(5);
+      for (long i = 0; i < n; ++i) {
+        int sign[5] = {0, 0, 0, 0, 0};
+        bool changed = false;
+        double fmax[3] = {0, 0, 0};
+        for (int j = 0; j < 1000; ++j) {
+          double ts = t[i];
+          ReducedModel::State x;
+          for (int q = 0; q < 4; ++q) {
+            const double w = j == 0 ? 0.0 : j <= 8 ? ((j >> (q % 3)) & 1 ? 1.0 : -1.0) : 2 * u(pts) - 1;
+            x[q] = x0[4 * i + q] + w * r[4 * i + q];
+          }
+          if (j > 0) ts += h[i] * u(pts);
+          std::array<double, 5> g{};
+          events(ts, x, g);
+          for (int q = 0; q < 5; ++q) {
+            const int sg = g[q] > 0 ? 1 : g[q] < 0 ? -1 : 0;
+            if (j == 0) sign[q] = sg;
+            else if (sg != sign[q] || sg == 0) changed = true;
+          }
+          ReducedModel::State dx;
+          m.rhs(ts, x, dx);
+          for (int q = 0; q < 3; ++q) {
+            fmax[q] = std::max(fmax[q], std::abs(dx[q]));
+            if (!(std::abs(dx[q]) <= K[3 * i + q])) ++under;
+          }
+        }
+        changes += changed;
+        if (ok[i]) {
+          ++passed;
+          if (changed) ++wrong;
+          for (int q = 0; q < 3; ++q)
+            if (K[3 * i + q] > 0) worst_ratio = std::max(worst_ratio, fmax[q] / K[3 * i + q]);
+        }
+      }
+      EXPECT_EQ(wrong, 0) << batch::kernel_name(k) << ": boxes passed with a sampled sign change";
+      EXPECT_EQ(under, 0) << batch::kernel_name(k) << ": sampled |f_i| above the bound";
+      // not vacuous: the screen passes some boxes and the sampling sees sign changes in others
+      EXPECT_GT(passed, n / 10) << batch::kernel_name(k);
+      if (cs.adapting) {
+        EXPECT_GT(changes, n / 20) << batch::kernel_name(k);
+      }
+      EXPECT_LE(worst_ratio, 1.0);
+      std::printf("%s sinusoid %d adapting %d ideal %d printed %d: %ld of %ld boxes passed, %ld with sampled sign "
+                  "changes; max sampled |f_i| / bound over passed boxes %.3g\n",
+                  batch::kernel_name(k), cs.sinusoid, cs.adapting, cs.ideal, cs.printed, passed, n, changes,
+                  worst_ratio);
     }
   }
 }

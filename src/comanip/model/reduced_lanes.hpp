@@ -20,7 +20,8 @@
 // The model on the lanes (model/reduced_lanes_kernel.hpp, compiled by
 // reduced_lanes_avx2.cpp and reduced_lanes_avx512.cpp) is the model's own
 // templates (reduced_terms.hpp, coordination.hpp, lyapunov.hpp) instantiated
-// on the register type; the event screen's interval bounds are still its own.
+// on the register type, and for the event screen and stage bounds on the
+// interval per lane (integrate/lane_interval.hpp).
 // This header is included by those kernels: trivial aggregates and
 // declarations only (see integrate/batch.hpp).
 #include <optional>
@@ -75,17 +76,28 @@ void sincos_near(const double* a, const double* x, double* s, double* c, long n,
 /// (for its test and bench/ensemble_bench's arithmetic limit).
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k = Kernel::best);
 
+/// Kernel k's event screen and stage bounds (the model's screen() and fbound())
+/// at n boxes: box i is x0[4 i .. 4 i + 3] +- r[4 i ..] during [t[i], t[i] + h[i]],
+/// with the events at its centre from the kernel's own eval(); ok[i] = 1 where
+/// the screen passes it, K[3 i .. 3 i + 2] the bounds on |f_0..2| (for their test).
+void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
+            long n, Kernel k = Kernel::best);
+
 namespace avx2 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
 void sincos_near(const double* a, const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
+void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
+            long n);
 }  // namespace avx2
 namespace avx512 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
 void sincos(const double* x, double* s, double* c, long n);
 void sincos_near(const double* a, const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
+void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
+            long n);
 }  // namespace avx512
 
 }  // namespace batch

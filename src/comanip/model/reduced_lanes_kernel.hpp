@@ -12,8 +12,11 @@
 // (masks and one reciprocal) specialised below.
 #include "comanip/model/reduced_lanes.hpp"
 
+#include <type_traits>
+
 #if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
 #include "comanip/integrate/lane_simd.hpp"
+#include "comanip/integrate/lane_interval.hpp"
 #include "comanip/integrate/lane_runner.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced_terms.hpp"
@@ -38,20 +41,29 @@ struct NumberOps<batch::COMANIP_LANE_NS::V> {
   };
   COMANIP_CLOSED_FORM static Quotient over(V D) { return {1.0 / D}; }
 };
+/// The same closed forms on intervals per lane (integrate/lane_interval.hpp;
+/// IV rounded outward, IVB not): a condition that a lane mask decides selects
+/// per lane, one that is undecided over a box (an IM) hulls both branches; the
+/// division by D is one interval reciprocal per instant (the whole line where
+/// D's interval holds 0).
+template <bool R>
+struct NumberOps<batch::COMANIP_LANE_NS::IVT<R>> {
+  using T = batch::COMANIP_LANE_NS::IVT<R>;
+  COMANIP_CLOSED_FORM static T constant(double c) { return batch::COMANIP_LANE_NS::ivc<T>(c); }
+  template <class C, class A, class B>
+  COMANIP_CLOSED_FORM static T select(const C& on, A&& a, B&& b) {
+    return batch::COMANIP_LANE_NS::select(on, T(a()), T(b()));
+  }
+  struct Quotient {
+    T inv;
+    COMANIP_CLOSED_FORM T operator()(const T& x) const { return x * inv; }
+  };
+  COMANIP_CLOSED_FORM static Quotient over(const T& D) { return {batch::COMANIP_LANE_NS::recip(D)}; }
+};
 }  // namespace comanip
 
 namespace comanip::batch::COMANIP_LANE_NS {
 namespace {
-
-/// An interval [lo, hi] per lane (the event screen).
-struct Iv {
-  V lo, hi;
-};
-Iv operator*(double c, const Iv& a) { return c >= 0 ? Iv{c * a.lo, c * a.hi} : Iv{c * a.hi, c * a.lo}; }
-Iv mul(const Iv& a, const Iv& b) {
-  const V p = a.lo * b.lo, q = a.lo * b.hi, r = a.hi * b.lo, s = a.hi * b.hi;
-  return {vmin(vmin(p, q), vmin(r, s)), vmax(vmax(p, q), vmax(r, s))};
-}
 
 /// A motion signal (model/signal.hpp) per lane at its time t.
 [[gnu::always_inline]] inline V signal(const SignalSpec& s, V t) {
@@ -149,93 +161,88 @@ struct ReducedLanes {
     a[5] = g.a[phid_at][l];
   }
 
+  /// The closed forms' inputs over the box x0 +- R during the step [t, t + h],
+  /// as intervals T (integrate/lane_interval.hpp: IV rounded outward, IVB not):
+  /// the angles' sines and cosines from those at x0 (|d sin|, |d cos| <= |d eps|),
+  /// the motion's range over the step (within()), D and its division; the
+  /// adaptive law's switch at t (its times t_on, t_off are breakpoints, so a
+  /// step never straddles them).
+  template <class T>
+  struct BoxTerms {
+    T e1, e2, dh, phid;
+    Trig<T> tr;
+    Errors<T, T> e;
+    T D;
+    typename NumberOps<T>::Quotient over_D;
+    M on;
+  };
+  template <class T>
+  [[gnu::always_inline]] inline BoxTerms<T> box_terms(const G& g0, const S& x, V t, V h, const Box& box) const {
+    constexpr bool R = std::is_same_v<T, IV>;
+    const V* r = box.v;
+    BoxTerms<T> b;
+    b.e1 = widen<R>(x.v[0] - r[0], x.v[0] + r[0]);
+    b.e2 = widen<R>(x.v[1] - r[1], x.v[1] + r[1]);
+    b.dh = widen<R>(x.v[2] - r[2], x.v[2] + r[2]);
+    b.tr = {cos_near<T>(g0.v[0], r[0]), sin_near<T>(g0.a[sin1], r[0]), cos_near<T>(g0.v[1], r[1]),
+            sin_near<T>(g0.a[sin2], r[1])};
+    b.phid = within<T>(g0.a[phid_at], h, p.phi_dot);
+    b.e = reduced_errors(b.e1, b.e2, b.dh, b.phid, within<T>(g0.a[vo_at], h, p.v_o));
+    b.D = denominator(b.tr, fc);
+    b.over_D = NumberOps<T>::over(b.D);
+    b.on = p.adapt_enabled ? mask(t >= p.t_on) & mask(t < p.t_off) : M{};  // Adaptation::active per lane
+    return b;
+  }
+
   /// Lanes for which no event can change sign at the step's interior scan
-  /// points, all within x_old +- R (a sufficient condition, never a guess):
-  /// over that box, interval bounds with |d sin|, |d cos| <= |d eps| and the
-  /// motion's rate over the step [t, t + h] (within()) must keep cos eps1,
-  /// cos eps2, delta_hat, f's numerator (D > 0 then) and V_w - c* away from
-  /// zero by a margin far above rounding.
+  /// points, all within x0 +- R (a sufficient condition, never a guess): the
+  /// events as eval() computes them (closed_loop_events, level_event) on
+  /// intervals over that box (box_terms()), each of which must exclude zero;
+  /// the intervals' outward widening (lane_interval.hpp) puts that margin far
+  /// above the rounding of the events at any point of the box.
   M screen(const G& g0, const S& x, V t, V h, const Box& box) const {
-    const V* R = box.v;
-        const V tiny = splat(1e-12);
-    M ok = mask(vabs(g0.v[0]) - R[0] > tiny) & mask(vabs(g0.v[1]) - R[1] > tiny) & mask(x.v[2] - R[2] > tiny);
-    const V tc = t;
-    const M on = p.adapt_enabled ? mask(tc >= p.t_on) & mask(tc < p.t_off) : M{};
-    if (!p.ideal_sensing) {  // f's numerator over the box (its denominator D > 0 there by the cosines)
-      const Iv s1{g0.a[sin1] - R[0], g0.a[sin1] + R[0]}, c1{g0.v[0] - R[0], g0.v[0] + R[0]};
-      const Iv s2{g0.a[sin2] - R[1], g0.a[sin2] + R[1]}, c2{g0.v[1] - R[1], g0.v[1] + R[1]};
-      const Iv inv_dh{1.0 / (x.v[2] + R[2]), 1.0 / (x.v[2] - R[2])};
-      const Iv vw = mul(0.5 * within(g0.a[phid_at], h, p.phi_dot), inv_dh);
-      const Iv vo = within(g0.a[vo_at], h, p.v_o);
-      const Iv a = mul(Iv{s2.lo - s1.hi, s2.hi - s1.lo}, vo), b = mul(Iv{s1.lo + s2.lo, s1.hi + s2.hi}, vw);
-      const Iv kc{p.k_p1 * c1.lo + p.k_p2 * c2.lo, p.k_p1 * c1.hi + p.k_p2 * c2.hi};
-      const Iv fk = p.f_d >= 0 ? Iv{p.f_d * kc.lo, p.f_d * kc.hi} : Iv{p.f_d * kc.hi, p.f_d * kc.lo};
-      const V lo = a.lo + b.lo - fk.hi, hi = a.hi + b.hi - fk.lo;
-      const V m = 1e-9 * (vmax(vabs(a.lo), vabs(a.hi)) + vmax(vabs(b.lo), vabs(b.hi)) + vmax(vabs(fk.lo), vabs(fk.hi)));
-      ok &= ~on | mask(lo > m) | mask(hi < -m);
-    }
-    if (p.level > 0) {  // V_w - c* over the box
-      auto sq = [](V lo, V hi, V& qlo, V& qhi) {
-        const V a = lo * lo, b = hi * hi;
-        qhi = vmax(a, b);
-        qlo = sel(mask(lo > 0) | mask(hi < 0), vmin(a, b), V{});
-      };
-      V l0, h0, l1, h1, l2, h2;
-      sq(x.v[0] - R[0], x.v[0] + R[0], l0, h0);
-      sq(x.v[1] - R[1], x.v[1] + R[1], l1, h1);
-      sq(x.v[2] - R[2] - p.delta, x.v[2] + R[2] - p.delta, l2, h2);
-      const V vlo = 0.5 * (l0 + l1 + l2 / p.k_delta) - p.level, vhi = 0.5 * (h0 + h1 + h2 / p.k_delta) - p.level;
-      const V m = splat(1e-9 * p.level);
-      ok &= ~on | mask(vlo > m) | mask(vhi < -m);
-    }
+    const BoxTerms<IV> b = box_terms<IV>(g0, x, t, h, box);
+    IV g[NE];
+    closed_loop_events(
+        b.tr, b.dh, b.on,
+        [&]() -> IV {
+          return p.ideal_sensing ? ivc<IV>(1.0) : force_terms(b.tr, b.e, fc, Variants::Force::derived, b.D, b.over_D).f;
+        },
+        g);
+    g[4] = level_event(b.e1, b.e2, b.dh, p.delta, p.k_delta, p.level, b.on);
+    // lanes whose inputs are finite (a NaN may drop out of a min or max)
+    M ok = is_finite(h) & is_finite(g0.a[phid_at]) & is_finite(g0.a[vo_at]);
+    for (int i = 0; i < NB; ++i) ok &= is_finite(x.v[i]) & is_finite(box.v[i]);
+    for (int i = 0; i < NE; ++i) ok &= excludes_zero(g[i]);
     return ok;
   }
 
-  /// Upper bounds on |f_i|, i < NB, over the box x_old +- R during the step [t, t + h]:
-  /// (33)-(39) term by term in interval magnitudes, from sin and cos at x_old
-  /// (|d sin|, |d cos|, |d sin(eps1 - eps2)| <= the angles' moves) and the
-  /// motion's range (within()); valid for both psi variants. Infinite where the
-  /// box reaches D = 0 or delta_hat = 0.
+  /// Upper bounds on |f_i|, i < NB, over the box x0 +- R during the step [t, t + h]:
+  /// the magnitudes of the rates as eval() computes them (psi, reduced_rates) on
+  /// intervals over that box (box_terms()), IVB: not widened for rounding, which
+  /// the runner's 1 % margin on its radii covers (radius_dop853). Infinite where
+  /// the box reaches D = 0 or delta_hat = 0.
   Box fbound(const G& g0, const S& x, V t, V h, const Box& box) const {
-    const V* R = box.v;
-        const V inf = splat(__builtin_inf()), R01 = R[0] + R[1];
-    const V c1 = vabs(g0.v[0]), c2 = vabs(g0.v[1]);
-    const V c1h = c1 + R[0], c2h = c2 + R[1], s1h = vabs(g0.a[sin1]) + R[0], s2h = vabs(g0.a[sin2]) + R[1];
-    const V c1l = vmax(c1 - R[0], V{}), c2l = vmax(c2 - R[1], V{});
-    const V D_lo = (p.k_p1 >= 0 ? p.k_p1 * c1l * c1l : p.k_p1 * c1h * c1h) +
-                   (p.k_p2 >= 0 ? p.k_p2 * c2l * c2l : p.k_p2 * c2h * c2h);
-    const V inv_D = sel(D_lo > 0, 1.0 / D_lo, inf);
-    const double kp1 = __builtin_fabs(p.k_p1), kp2 = __builtin_fabs(p.k_p2);
-    const V xi = (kp1 * s1h * c1h + kp2 * s2h * c2h) * inv_D;  // (35)
-    const Iv vo_r = within(g0.a[vo_at], h, p.v_o), ph_r = within(g0.a[phid_at], h, p.phi_dot);
-    const V vo = vmax(vabs(vo_r.lo), vabs(vo_r.hi)), phd = vmax(vabs(ph_r.lo), vabs(ph_r.hi));
-    const V dh_lo = x.v[2] - R[2];
-    const V vw = sel(dh_lo > 0, 0.5 * phd / dh_lo, inf);  // (17)
-    const V dc = vabs(g0.v[1] - g0.v[0]) + R01, sc = vabs(g0.v[1] + g0.v[0]) + R01;
-    const V ds = vabs(g0.a[sin2] - g0.a[sin1]) + R01, ss = vabs(g0.a[sin1] + g0.a[sin2]) + R01;
-    const V s12 = vabs(g0.a[sin1] * g0.v[1] - g0.v[0] * g0.a[sin2]) + R01;  // |sin(eps1 - eps2)|
-    const V psi = dc * vo + sc * vw + xi * (ds * vo + ss * vw) +
-                  __builtin_fabs(p.f_d * p.k_p1 * p.k_p2) * dc * s12 * inv_D;  // (34)
-    const V tc = t;
-    const M on = p.adapt_enabled ? mask(tc >= p.t_on) & mask(tc < p.t_off) : M{};
-    const double delta = __builtin_fabs(p.delta);
-    const V e1 = vabs(x.v[0]) + R[0], e2 = vabs(x.v[1]) + R[1], eh = vabs(x.v[2] - p.delta) + R[2];
-    const V free = phd + delta * psi;  // (18)
+    const BoxTerms<IVB> b = box_terms<IVB>(g0, x, t, h, box);
+    const IVB ps = psi(b.tr, b.e, fc, psi_variant, b.over_D);
+    const ReducedRates<IVB> r = reduced_rates(b.e1, b.e2, b.dh, ps, b.phid, p.delta, adapt, b.on);
     Box K{};
-    K.v[0] = sel(on, eh * psi + __builtin_fabs(p.k_eps1) * e1, free);  // (39)
-    K.v[1] = sel(on, eh * psi + __builtin_fabs(p.k_eps2) * e2, free);
-    K.v[2] = sel(on, __builtin_fabs(p.k_delta) * (e1 + e2) * psi, V{});
+    K.v[0] = mag(r.eps1);
+    K.v[1] = mag(r.eps2);
+    K.v[2] = mag(r.delta_hat);
     return K;
   }
 
   /// The values a motion signal can take within h of where it is v: a sinusoid
   /// moves at most |amplitude omega| h; constants and steps do not move within
   /// a step (a step's time is a segment end).
-  static Iv within(V v, V h, const SignalSpec& s) {
-    if (s.kind != 1) return {v, v};
+  template <class T>
+  static T within(V v, V h, const SignalSpec& s) {
+    constexpr bool R = std::is_same_v<T, IV>;
+    if (s.kind != 1) return widen<R>(v, v);
     const double rate = s.amplitude * s.omega;
     const V dv = (rate < 0 ? -rate : rate) * vabs(h);
-    return {v - dv, v + dv};
+    return widen<R>(v - dv, v + dv);
   }
 };
 
@@ -289,6 +296,34 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n)
   }
 }
 
+void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
+            long n) {
+  const ReducedLanes m(p);
+  for (long i = 0; i < n; i += W) {
+    const int cnt = n - i < W ? static_cast<int>(n - i) : W;
+    V tv{}, hv{};
+    ReducedLanes::S xv{}, dv;
+    ReducedLanes::Box rv{};
+    for (int l = 0; l < cnt; ++l) {
+      tv[l] = t[i + l];
+      hv[l] = h[i + l];
+      for (int k = 0; k < ReducedLanes::N; ++k) {
+        xv.v[k][l] = x0[4 * (i + l) + k];
+        rv.v[k][l] = r[4 * (i + l) + k];
+      }
+    }
+    for (int l = cnt; l < W; ++l) xv.v[2][l] = 1;  // a harmless point in unused lanes
+    ReducedLanes::G g0;
+    m.eval(tv, xv, dv, &g0);
+    const M pass = m.screen(g0, xv, tv, hv, rv);
+    const ReducedLanes::Box kb = m.fbound(g0, xv, tv, hv, rv);
+    for (int l = 0; l < cnt; ++l) {
+      ok[i + l] = pass[l] != 0;
+      for (int k = 0; k < ReducedLanes::NB; ++k) K[3 * (i + l) + k] = kb.v[k][l];
+    }
+  }
+}
+
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #else
@@ -298,6 +333,7 @@ void integrate(const Problem&, void*, Next, Observe, Done) {}
 void sincos(const double*, double*, double*, long) {}
 void sincos_near(const double*, const double*, double*, double*, long) {}
 void rhs(const Problem&, const double*, const double*, double*, long) {}
+void screen(const Problem&, const double*, const double*, const double*, const double*, int*, double*, long) {}
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #endif
