@@ -8,8 +8,10 @@
 //   COMANIP_LANE_NS     the namespace of that TU's integrate() and sincos()
 // Shares no function with code for plain x86-64 (integrate/batch.hpp): the
 // model's closed forms (reduced_terms.hpp, lyapunov.hpp) are templates
-// instantiated here on this TU's own register type V only, with NumberOps<V>
-// (masks and one reciprocal) specialised below.
+// instantiated here on this TU's own register type V and on its interval
+// types IV, IVB (integrate/lane_interval.hpp; the event screen and the stage
+// bounds) only, with NumberOps<V> (masks and one reciprocal) and
+// NumberOps<IVT<R>> (masks or hulls, one interval reciprocal) specialised below.
 #include "comanip/model/reduced_lanes.hpp"
 
 #include <type_traits>
