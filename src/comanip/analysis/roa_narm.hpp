@@ -8,7 +8,8 @@
 // Each trajectory is classified as
 //   converged   every |eps_i| <= tol_eps (eps_i = phi_hat_i + theta_i - phi_o, the geometric
 //               error) and every |d_hat_i - d| <= tol_d d from some sample on to the horizon;
-//   singular    delta_hat_i = 0, an axial force zero while adapting with force sensing, or
+//   singular    delta_hat_i = 0, an axial force zero while adapting with force sensing,
+//               Z^T B Z singular (det W = 0, where exactly 2N - 3 gains are positive), or
 //               every |eps_i| = pi/2 at once (the model's singular events);
 //   domain_exit one |eps_i| reached pi/2;
 //   failure     solver failure, non-finite state (e.g. Z^T B Z singular) or step limit;

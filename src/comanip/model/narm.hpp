@@ -24,7 +24,9 @@
 #include <Eigen/SVD>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "comanip/model/events.hpp"
 #include "comanip/model/geometry.hpp"
@@ -93,7 +95,7 @@ struct NArmSnapshot {
 
 namespace detail {
 template <int N>
-constexpr std::array<const char*, 3 * N> narm_event_names() {
+constexpr std::array<const char*, 3 * N + 1> narm_event_names() {
   constexpr const char* cos_names[] = {"cos_eps1_zero", "cos_eps2_zero", "cos_eps3_zero", "cos_eps4_zero",
                                        "cos_eps5_zero", "cos_eps6_zero", "cos_eps7_zero", "cos_eps8_zero"};
   constexpr const char* delta_names[] = {"delta_hat1_zero", "delta_hat2_zero", "delta_hat3_zero",
@@ -102,12 +104,13 @@ constexpr std::array<const char*, 3 * N> narm_event_names() {
   constexpr const char* force_names[] = {"axial_force1_zero", "axial_force2_zero", "axial_force3_zero",
                                          "axial_force4_zero", "axial_force5_zero", "axial_force6_zero",
                                          "axial_force7_zero", "axial_force8_zero"};
-  std::array<const char*, 3 * N> out{};
+  std::array<const char*, 3 * N + 1> out{};
   for (int i = 0; i < N; ++i) {
     out[i] = cos_names[i];
     out[N + i] = delta_names[i];
     out[2 * N + i] = force_names[i];
   }
+  out[3 * N] = "internal_system_singular";
   return out;
 }
 }  // namespace detail
@@ -118,8 +121,12 @@ struct NArmModel {
   static constexpr int M = 2 * N - 3;  ///< internal-force dimension
   static constexpr int dim = 3 + 2 * N;
   /// Events: cos eps_i = 0 (domain of (44)), delta_hat_i = 0 (r_hat unbounded),
-  /// the axial force of arm i = 0 while adapting with force sensing ((44) undefined).
-  static constexpr int n_events = 3 * N;
+  /// the axial force of arm i = 0 while adapting with force sensing ((44) undefined),
+  /// and (index 3N) det W = 0, where Z^T B Z = W W^T stops being positive definite
+  /// (internal_minor(); armed only where exactly 2N - 3 force gains are positive,
+  /// docs/narm.md section 3, "The singular event").
+  static constexpr int n_events = 3 * N + 1;
+  static constexpr int internal_event = 3 * N;
   static constexpr std::array<const char*, n_events> event_names = detail::narm_event_names<N>();
   using State = Eigen::Matrix<double, dim, 1>;
   static constexpr int pox = 0, poy = 1, phi_o = 2;
@@ -134,6 +141,15 @@ struct NArmModel {
   Eigen::Matrix<double, 2 * N, M> Z_obj;       ///< orthonormal basis of null(G) in {o}
   Eigen::Matrix<double, 2 * N, 3> G_pinv_obj;  ///< G^T (G G^T)^-1 in {o}
   Eigen::Matrix<double, 3, 2 * N> G_obj;
+  /// The felt force directions (k_p,i > 0: the axis, k_t,i > 0: its normal), in arm order,
+  /// axial before transverse: B = sum_c k_c (blkdiag embedding of R_i u_c)(...)^T.
+  int n_felt = 0;
+  std::array<int, 2 * N> felt_arm{};
+  std::array<Vec2<double>, 2 * N> felt_dir{};  ///< u_c in {o}: a_i or n(a_i)
+  std::array<double, 2 * N> felt_sqrt_k{};     ///< sqrt(k_c) [sqrt(m/(N s))]
+  /// Exactly 2N - 3 felt directions: W is square and its determinant changes sign across
+  /// the singular set, which is then a hypersurface (docs/narm.md section 3).
+  bool internal_event_armed = false;
 
   /// @throws std::invalid_argument if params do not validate or hold other than N arms.
   explicit NArmModel(NArmParams params) : p(std::move(params)) {
@@ -158,6 +174,38 @@ struct NArmModel {
     G_pinv_obj = G_obj.transpose() * GGt.inverse();
     Eigen::JacobiSVD<Eigen::Matrix<double, 3, 2 * N>> svd(G_obj, Eigen::ComputeFullV);
     Z_obj = svd.matrixV().template rightCols<M>();
+    for (int i = 0; i < N; ++i) {
+      const NArm& a = p.arms[i];
+      for (const auto& [k, dir] : {std::pair{a.k_p, axis[i]}, std::pair{a.k_t, Vec2<double>(normal(axis[i]))}})
+        if (k > 0) {
+          felt_arm[n_felt] = i;
+          felt_dir[n_felt] = dir;
+          felt_sqrt_k[n_felt] = std::sqrt(k);
+          ++n_felt;
+        }
+    }
+    internal_event_armed = n_felt == M;
+  }
+
+  /// W = [sqrt(k_c) Z_i^T R_i u_c] (M x n_felt), Z^T B Z = W W^T; it depends on the state
+  /// through the eps_i only (Z_i^T R_i = Z_obj,i^T R(eps_i)).
+  using FeltMatrix = Eigen::Matrix<double, M, Eigen::Dynamic, M == 1 ? Eigen::RowMajor : Eigen::ColMajor, M, 2 * N>;
+  FeltMatrix felt_matrix(const State& x) const {
+    FeltMatrix W(M, n_felt);
+    for (int c = 0; c < n_felt; ++c) {
+      const int i = felt_arm[c];
+      const double eps = x[phi_hat(i)] + p.arms[i].theta - x[phi_o];
+      W.col(c) = felt_sqrt_k[c] * (Z_obj.template block<2, M>(2 * i, 0).transpose() * (rotation(eps) * felt_dir[c]));
+    }
+    return W;
+  }
+
+  /// det W where W is square (internal_event_armed): det(Z^T B Z) = (det W)^2, a signed root of
+  /// the paper's D / 2 generalised, zero exactly where Z^T B Z is singular. NaN where not armed.
+  double internal_minor(const State& x) const {
+    if (!internal_event_armed) return std::numeric_limits<double>::quiet_NaN();
+    const Eigen::Matrix<double, M, M> W = felt_matrix(x);
+    return W.determinant();
   }
 
   /// Object at the origin at angle phi_o0; arm i's estimate at phi_o0 + eps_i(0).
@@ -306,10 +354,13 @@ struct NArmModel {
                                                           : s.axis_hat[i])
                              : 1.0;
     }
+    g[internal_event] = internal_event_armed ? internal_minor(x) : 1.0;
   }
 
-  /// A delta_hat or an axial force at zero, or every |eps_i| = pi/2 at once (for N = 2: D = 0).
+  /// A delta_hat or an axial force at zero, Z^T B Z singular (det W = 0), or every |eps_i| = pi/2
+  /// at once (for N = 2 with both gains: D = 0).
   static bool singular(const std::array<bool, n_events>& fired) {
+    if (fired[internal_event]) return true;
     bool all_cos = true;
     for (int i = 0; i < N; ++i) {
       if (fired[N + i] || fired[2 * N + i]) return true;
