@@ -27,6 +27,8 @@ struct TuneOptions {
   std::vector<std::string> bounds, grid;
   std::string robust_d, robust_ratio;
   bool no_certified = false, no_play = false, no_validate = false, quiet = false;
+  std::string model;               ///< "" (the scenario's) | reduced | narm
+  bool margin_eval_given = false;  ///< --margin-eval on the command line (narm refuses it)
   std::string out = "tune.csv";
 };
 
@@ -70,6 +72,15 @@ Metadata header(const Config& c, const TuneSpec& s, const TuneOptions& o, const 
              {"tune.margin", fmt::format("{}", s.margin)}, {"tune.margin_eval", fmt::format("{}", s.margin_eval)},
              {"tune.margin_points", std::to_string(s.margin_points)},
              {"tune.sensitivity_step", fmt::format("{}", s.sensitivity_step)}};
+  if (s.narm) {
+    m.emplace_back("tune.model", "narm");
+    m.emplace_back("narm.arms", std::to_string(s.narm->arms.size()));
+    m.emplace_back("narm.d", fmt::format("{}", s.narm->d()));
+    m.emplace_back("tune.narm", "k_eps1 is every arm's k_eps (k_eps2 tied to it); k_p scales every arm's k_p and k_t; "
+                                "band on max_i |d_hat_i - d| / d; no certified set (docs/tune.md N arms)");
+  } else {
+    m.emplace_back("tune.model", "reduced");
+  }
   for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);
   return m;
 }
@@ -117,23 +128,38 @@ std::string evals_csv(const Metadata& meta, const std::vector<TuneEval>& evals) 
 std::string fmt_s(double v) { return std::isfinite(v) ? fmt::format("{:.2f} s", v) : std::string("never"); }
 
 int run_tune_cmd(TuneOptions o) {
-  const Config c = o.config.build();
+  Config c = o.config.build();
   TuneSpec& s = o.spec;
+  if (!o.model.empty()) c.model = model_from_string(o.model);
+  if (c.model != ModelKind::reduced && c.model != ModelKind::narm)
+    throw std::invalid_argument(fmt::format("--model: tune tunes reduced or narm, got '{}'", to_string(c.model)));
+  const bool narm = c.model == ModelKind::narm;
+  if (narm) {  // docs/tune.md "N arms"
+    s.narm = narm_params(c);
+    if (!o.margin_eval_given) s.margin_eval = 0;  // its grid perturbs k_eps1 and k_eps2 apart; given: refused
+  }
   std::vector<std::string> free;
   std::stringstream names(o.free);
   for (std::string name; std::getline(names, name, ',');) free.push_back(name);
   s.free = free_gains(free);
+  if (narm && s.free[0]) s.tie_k_eps = true;  // one k_eps for every arm: k_eps2 follows k_eps1
+  if (narm)
+    for (const auto& g : o.grid)
+      if (gain_assignment("--grid", g, 3).first == Gain::k_eps2)
+        throw std::invalid_argument(
+            "--grid k_eps2 has no N-arm meaning of its own: k_eps1 is every arm's k_eps (docs/tune.md \"N arms\")");
   for (const auto& b : o.bounds) {
     const auto [g, v] = gain_assignment("--bound", b, 2);
     s.bounds[static_cast<int>(g)] = {v[0], v[1]};
   }
   if (!o.robust_d.empty()) s.robust_d = number_list("--robust-d", o.robust_d);
   if (!o.robust_ratio.empty()) s.robust_ratio = number_list("--robust-ratio", o.robust_ratio);
-  s.certified = !o.no_certified;
+  s.certified = !o.no_certified && !narm;  // no certified set for N arms (docs/narm.md section 5)
   s.play = !o.no_play;
   s.validate(c.params);
   const bool sweep = !o.grid.empty();
-  const std::vector<GainValues> points = sweep ? tune_grid(o.grid, gains_of(c.params), s.tie_k_eps) : std::vector<GainValues>{};
+  const GainValues base = narm ? gains_of(*s.narm) : gains_of(c.params);
+  const std::vector<GainValues> points = sweep ? tune_grid(o.grid, base, s.tie_k_eps) : std::vector<GainValues>{};
   const std::string best_path = sibling(o.out, "-best.csv"), pareto_path = sibling(o.out, "-pareto.csv");
   AtomicFile eval_file(o.out), best_file(best_path), pareto_file(pareto_path);  // fail before any work
 
@@ -168,7 +194,6 @@ int run_tune_cmd(TuneOptions o) {
   pareto_file.write(evals_csv(meta, front));
 
   // Best gains, re-validated next to the config's own gains.
-  const GainValues base = gains_of(c.params);
   Table best;
   best.columns = {"k_eps1", "k_eps2", "k_delta", "k_p", "excitation", "t2", "peak_df", "d_hat_end", "margin",
                   "t2_margin_worst", "objective_margin_worst", "worst_k_eps1", "worst_k_eps2", "worst_k_delta",
@@ -191,6 +216,14 @@ int run_tune_cmd(TuneOptions o) {
       GainMargin gm = s.margin_eval > 0 ? gain_margin(c.params, c.initial, c.integrator, s, g) : none;
       rows.push_back({label, "search", m->status, g, m->t2, m->peak_df, std::nan(""), gm});
     }
+    if (narm) {  // no other N-arm model to re-validate on: the config's gains get the search's measure
+      if (!m) {
+        TuneEvaluator ev(c.params, c.initial, c.integrator, s);
+        const TuneMeasures cm = ev.evaluate(g);
+        rows.push_back({label, "search", cm.status, g, cm.t2, cm.peak_df, std::nan(""), none});
+      }
+      return;
+    }
     if (o.no_validate) return;
     for (const auto& k : validate_gains(c, g, s.tol))
       rows.push_back({label, k.model, k.status, g, k.t2, k.peak_df, k.d_hat_end, none});
@@ -210,7 +243,8 @@ int run_tune_cmd(TuneOptions o) {
   head.columns.push_back("status");
   head.units.push_back("");
   Metadata bmeta = meta;
-  bmeta.emplace_back("tune.validation", "model search: the tuning measure (worst case over the scenarios); reduced, "
+  bmeta.emplace_back("tune.validation", narm ? "model search: the tuning measure of the N-arm model (no re-validation on "
+                                               "other models, no margin: docs/tune.md N arms)" : "model search: the tuning measure (worst case over the scenarios); reduced, "
                                         "full: the config's d and d_hat(0); experiment: 1 kHz emulation with 125 Hz "
                                         "low-pass, 0.05 N noise, 8 ms delay, seed 1 (peak_df: max |f + f^d|); emulation: the "
                                         "emulation objective (tune.realisations, tune.quantile, tune.play, "
@@ -252,7 +286,7 @@ int run_tune_cmd(TuneOptions o) {
                fmt_s(gm.t2_worst), gm.worst[0], gm.worst[1], gm.worst[2], gm.sensitivity[0], gm.sensitivity[1],
                gm.sensitivity[2], s.sensitivity_step);
   }
-  if (!o.no_validate) {
+  if (!o.no_validate && !narm) {
     fmt::print("  re-validation (T_2, peak |df|, d_hat at the horizon):\n");
     for (const auto& r : rows)
       if (r.model != "search")
@@ -270,6 +304,9 @@ std::function<int()> add_tune(CLI::App& app) {
   auto* sub = app.add_subcommand("tune", "search the adaptive law's gains for the fastest d_hat convergence (NLopt)");
   auto o = std::make_shared<TuneOptions>();
   o->config.add_to(*sub, "fig8");
+  sub->add_option("--model", o->model,
+                  "reduced | narm (default: the scenario's). narm: the N-arm model's k_eps (every arm), k_delta, k_p, "
+                  "excitation, on max_i |d_hat_i - d| / d (docs/tune.md N arms)");
   auto& s = o->spec;
   sub->add_option("--algorithm", s.algorithm, "direct-l | crs2 | isres | mlsl | bobyqa | cobyla | sbplx")->capture_default_str();
   sub->add_option("--local", s.local, "MLSL's local optimiser: bobyqa | cobyla | sbplx")->capture_default_str();
@@ -312,7 +349,10 @@ std::function<int()> add_tune(CLI::App& app) {
   sub->add_flag("--no-validate", o->no_validate, "skip the re-validation on the reduced, full and experiment models");
   sub->add_flag("--quiet", o->quiet, "no progress on stderr");
   sub->add_option("--out", o->out, "CSV of every evaluation (also OUT-best.csv, OUT-pareto.csv)")->capture_default_str();
-  return [o] { return run_tune_cmd(*o); };
+  return [o, sub] {
+    o->margin_eval_given = sub->get_option("--margin-eval")->count() > 0;
+    return run_tune_cmd(*o);
+  };
 }
 
 }  // namespace comanip::cli

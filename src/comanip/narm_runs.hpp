@@ -6,9 +6,13 @@
 // and CI compiles the library twice.
 #include "comanip/analysis/roa.hpp"
 #include "comanip/integrate/options.hpp"
+#include "comanip/integrate/result.hpp"
 #include "comanip/io/config.hpp"
 #include "comanip/model/narm_params.hpp"
 #include "comanip/simulate.hpp"
+
+#include <string>
+#include <vector>
 
 namespace comanip {
 
@@ -21,5 +25,24 @@ Simulation simulate_narm_n(const Config& c, const NArmParams& np);
 template <int N>
 RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long index, double eps1,
                        double eps2, double d_hat);
+
+/// The series `comanip tune --model narm` measures (docs/tune.md "N arms"), one CVODE run
+/// (the config's tolerances) of the N-arm model at its parameters, sampled at opt.dt_out.
+struct NArmTuneSeries {
+  std::vector<double> t;     ///< output times [s]
+  std::vector<double> rel;   ///< max_i |d_hat_i - d| / d = max_i |r_hat_i - r_i| / |r_i| at t
+  double peak_df = 0;        ///< max over samples and arms of the felt force error [N]
+  double peak_speed = 0;     ///< max over samples and arms of ||v_i^r|| [m/s]
+  double sum_eps2 = 0;       ///< sum over samples of (1/N) sum_i eps_i^2 (geometric eps_i) [rad^2]
+  Status status = Status::completed;
+  std::string message;
+  double t_end = 0;
+};
+
+template <int N>
+NArmTuneSeries tune_series_narm_n(const NArmParams& p, const IntegratorOptions& opt);
+
+/// tune_series_narm_n for p.arms.size() arms (validates p).
+NArmTuneSeries tune_series_narm(const NArmParams& p, const IntegratorOptions& opt);
 
 }  // namespace comanip

@@ -93,4 +93,38 @@ RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const 
   return row;
 }
 
+/// The tuning measures' series (docs/tune.md "N arms"). The felt force error of arm i is its
+/// error along the directions it has a gain for: hypot(df_axial [k_p > 0], df_trans [k_t > 0]),
+/// for N = 2 with the paper's k_t = 0 the reduced model's |df_i| (20)-(21).
+template <int N>
+NArmTuneSeries tune_series_narm_n(const NArmParams& p, const IntegratorOptions& opt) {
+  using Model = NArmModel<N>;
+  const Model m(p);
+  NArmTuneSeries out;
+  const auto n_out = static_cast<std::size_t>(opt.horizon / opt.dt_out) + 4;
+  out.t.reserve(n_out);
+  out.rel.reserve(n_out);
+  double peak_speed_sq = 0;
+  auto observe = [&](double t, const typename Model::State& x) {
+    const auto s = m.snapshot(t, x);
+    double rel = 0, eps2 = 0;
+    for (int i = 0; i < N; ++i) {
+      const double axial = p.arms[i].k_p > 0 ? s.df_axial[i] : 0.0, trans = p.arms[i].k_t > 0 ? s.df_trans[i] : 0.0;
+      out.peak_df = std::max(out.peak_df, std::hypot(axial, trans));
+      peak_speed_sq = std::max(peak_speed_sq, s.v_r[i].squaredNorm());
+      rel = std::max(rel, std::abs(1.0 / x[Model::delta_hat(i)] - m.d) / m.d);
+      eps2 += s.eps_geometric[i] * s.eps_geometric[i];
+    }
+    out.t.push_back(t);
+    out.rel.push_back(rel);
+    out.sum_eps2 += eps2 / N;
+  };
+  const auto r = integrate(m, m.initial_state(), opt, Backend::cvode, observe);
+  out.peak_speed = std::sqrt(peak_speed_sq);
+  out.status = r.status;
+  out.message = r.message;
+  out.t_end = r.t_end;
+  return out;
+}
+
 }  // namespace comanip

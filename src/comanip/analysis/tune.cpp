@@ -18,6 +18,7 @@
 #include "comanip/model/experiment.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
+#include "comanip/narm_runs.hpp"
 
 namespace comanip {
 namespace {
@@ -116,6 +117,36 @@ ModelParams with_gains(ModelParams p, const GainValues& g) {
   return p;
 }
 
+GainValues gains_of(const NArmParams& p) {
+  if (p.arms.empty()) throw std::invalid_argument("arm: the N-arm model has no [[arm]] tables");
+  return {p.arms[0].k_eps, p.arms[0].k_eps, p.adapt.k_delta, p.arms[0].k_p, p.motion.phi_dot.amplitude};
+}
+
+NArmParams with_gains(NArmParams p, const GainValues& g) {
+  const double scale = p.arms.empty() || !(p.arms[0].k_p > 0) ? 1.0 : g[3] / p.arms[0].k_p;
+  for (auto& a : p.arms) {
+    a.k_eps = g[0];  // k_eps2 is tied to k_eps1 (TuneSpec::validate)
+    a.k_p *= scale;
+    a.k_t *= scale;
+  }
+  p.adapt.k_delta = g[2];
+  p.motion.phi_dot.amplitude = g[4];
+  return p;
+}
+
+NArmTuneSeries tune_series_narm(const NArmParams& p, const IntegratorOptions& opt) {
+  p.validate();
+  switch (p.arms.size()) {
+    case 2: return tune_series_narm_n<2>(p, opt);
+    case 3: return tune_series_narm_n<3>(p, opt);
+    case 4: return tune_series_narm_n<4>(p, opt);
+    case 5: return tune_series_narm_n<5>(p, opt);
+    case 6: return tune_series_narm_n<6>(p, opt);
+  }
+  static_assert(max_arms == 6, "instantiate every N up to max_arms");
+  return {};
+}
+
 std::vector<std::string> tune_algorithms() {
   std::vector<std::string> v;
   for (const auto& a : algorithms()) v.push_back(a.name);
@@ -161,7 +192,8 @@ void TuneSpec::validate() const {
       throw std::invalid_argument(fmt::format("bounds of {} must be finite and > 0, got [{}, {}]", n, b.lo, b.hi));
     if (b.lo > b.hi) throw std::invalid_argument(fmt::format("lower bound of {} is above its upper bound: [{}, {}]", n, b.lo, b.hi));
   }
-  if (tie_k_eps && !free[0]) throw std::invalid_argument("tie_k_eps needs k_eps1 free");
+  if (tie_k_eps && !free[0])
+    throw std::invalid_argument("tie_k_eps needs k_eps1 free");
   if (n_free() == 0) throw std::invalid_argument("no gain is free to tune");
   auto positive = [](const char* n, double v) {
     if (!std::isfinite(v) || !(v > 0)) throw std::invalid_argument(fmt::format("{} must be finite and > 0, got {}", n, v));
@@ -189,11 +221,32 @@ void TuneSpec::validate() const {
     throw std::invalid_argument(fmt::format("tune.noise_sigma must be finite and >= 0, got {}", noise_sigma));
   for (double d : robust_d) positive("tune.robust_d", d);
   for (double r : robust_ratio) positive("tune.robust_ratio", r);
+  if (narm) {  // docs/tune.md "N arms": what has no meaning for the N-arm model is refused
+    narm->validate();
+    auto refuse = [](const std::string& what, const char* why) {
+      throw std::invalid_argument(fmt::format("{} has no N-arm meaning ({}; docs/tune.md \"N arms\")", what, why));
+    };
+    if (objective != "continuous") refuse("tune.objective = " + objective, "the 1 kHz emulation is the two-arm experiment's");
+    if (!robust_d.empty() || !robust_ratio.empty())
+      refuse("tune.robust_d / tune.robust_ratio", "the grasps r_i and the d_hat_i(0) are the [[arm]] tables'");
+    if (margin > 0) refuse(fmt::format("tune.margin = {}", margin), "its grid perturbs k_eps1 and k_eps2 apart");
+    if (margin_eval > 0) refuse(fmt::format("tune.margin_eval = {}", margin_eval), "its grid perturbs k_eps1 and k_eps2 apart");
+    if (free[static_cast<int>(Gain::k_eps2)] && !tie_k_eps)
+      refuse("tune.free: k_eps2 untied", "k_eps1 is every arm's k_eps, k_eps2 follows it");
+    for (std::size_t i = 1; i < narm->arms.size(); ++i)
+      if (narm->arms[i].k_eps != narm->arms[0].k_eps)
+        throw std::invalid_argument(fmt::format("arm[{}].k_eps = {} must equal arm[1].k_eps = {}: tune sets one k_eps for every arm", i + 1,
+                                                narm->arms[i].k_eps, narm->arms[0].k_eps));
+    if (free[static_cast<int>(Gain::k_p)] && !(narm->arms[0].k_p > 0))
+      throw std::invalid_argument("tune.free: k_p scales every arm's gains by k_p / arm[1].k_p, which needs arm[1].k_p > 0");
+    if (free[static_cast<int>(Gain::excitation)] && narm->motion.phi_dot.kind != Signal::Kind::sinusoid)
+      throw std::invalid_argument("tune.free: excitation needs a sinusoidal motion.phi_dot");
+  }
 }
 
 void TuneSpec::validate(const ModelParams& base) const {
   validate();
-  if (free[static_cast<int>(Gain::excitation)] && base.motion.phi_dot.kind != Signal::Kind::sinusoid)
+  if (!narm && free[static_cast<int>(Gain::excitation)] && base.motion.phi_dot.kind != Signal::Kind::sinusoid)
     throw std::invalid_argument("tune.free: excitation needs a sinusoidal motion.phi_dot");
 }
 
@@ -347,13 +400,14 @@ struct TuneEvaluator::Impl {
   bool emulated() const { return spec.objective == "emulation"; }
   int realisations() const { return emulated() ? spec.realisations : 1; }
   bool needs_certified(const ModelParams& p) const {
-    return spec.certified && p.adapt.active(0.0) && !std::isfinite(p.adapt.t_off);
+    return !spec.narm && spec.certified && p.adapt.active(0.0) && !std::isfinite(p.adapt.t_off);
   }
   /// c* for gains g at distance d (0 when none is known or the gains are invalid).
   /// The prover runs for every new k_delta, so it stops at a 1e-3 relative gap:
   /// still a proven lower bound (about 1100 boxes instead of 2900 at 1e-6).
   static constexpr double certified_rel_gap = 1e-3;
   double certified_level(const GainValues& g, double d) const {
+    if (spec.narm) return 0.0;  // no certified set for N arms (docs/narm.md section 5)
     try {
       ModelParams p = with_gains(base, g);
       p.plant.d = d;
@@ -428,6 +482,18 @@ struct TuneEvaluator::Impl {
       for (int i = 0; i < n_gains; ++i)
         if (!std::isfinite(g[i]) || !(g[i] > 0))
           throw std::invalid_argument(fmt::format("{} = {} is not a finite positive gain", to_string(static_cast<Gain>(i)), g[i]));
+      if (spec.narm) {
+        const NArmTuneSeries r = tune_series_narm(with_gains(*spec.narm, g), opt);
+        m.peak_df = r.peak_df;
+        m.peak_speed = r.peak_speed;
+        constraints(m, base, initial, sc.d, 0.0);  // needs_certified is false: g_certified stays -1
+        if (r.status != Status::completed) {
+          fail(m, to_string(r.status), r.message, r.t_end);
+          return m;
+        }
+        finish(m, r.t, r.rel, r.sum_eps2);
+        return m;
+      }
       ModelParams p = with_gains(base, g);
       p.plant.d = sc.d;
       p.validate();
@@ -535,8 +601,11 @@ TuneEvaluator::TuneEvaluator(const ModelParams& base, const Initial& initial, co
   impl_->factors = margin_factors(spec.margin, spec.margin_points);
   const std::vector<double> ds = spec.robust_d.empty() ? std::vector<double>{base.plant.d} : spec.robust_d;
   const bool ratios = !spec.robust_ratio.empty();  // else the config's d_hat(0) itself
-  for (const auto& p : cartesian({ds, ratios ? spec.robust_ratio : std::vector<double>{initial.d_hat}}))
-    impl_->scenarios.push_back({p[0], ratios ? p[1] * p[0] : p[1]});
+  if (spec.narm)  // one scenario: the [[arm]] tables' (d = |r_2 - r_1|, d_hat_i(0) per arm)
+    impl_->scenarios.push_back({spec.narm->d(), spec.narm->arms[0].d_hat0});
+  else
+    for (const auto& p : cartesian({ds, ratios ? spec.robust_ratio : std::vector<double>{initial.d_hat}}))
+      impl_->scenarios.push_back({p[0], ratios ? p[1] * p[0] : p[1]});
   for (const auto& sc : impl_->scenarios) {
     const auto it = std::find(impl_->distances.begin(), impl_->distances.end(), sc.d);
     impl_->distance_of.push_back(static_cast<std::size_t>(it - impl_->distances.begin()));
@@ -771,7 +840,7 @@ TuneResult tune(const ModelParams& base, const Initial& initial, const Integrato
   spec.validate(base);
   TuneEvaluator evaluator(base, initial, opt, spec);
   Layout layout;
-  layout.base = gains_of(base);
+  layout.base = spec.narm ? gains_of(*spec.narm) : gains_of(base);
   layout.tie = spec.tie_k_eps;
   std::vector<double> lo, hi, x0;
   for (int i = 0; i < n_gains; ++i) {

@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,6 +43,7 @@
 #include "comanip/integrate/options.hpp"
 #include "comanip/io/config.hpp"
 #include "comanip/model/experiment.hpp"
+#include "comanip/model/narm_params.hpp"
 #include "comanip/model/parameters.hpp"
 
 namespace comanip {
@@ -58,6 +60,12 @@ using GainValues = std::array<double, n_gains>;  ///< k_eps1 [1/s], k_eps2 [1/s]
 GainValues gains_of(const ModelParams& p);
 /// params with the gains applied (k_p sets k_p1 and scales k_p2 by the same factor).
 ModelParams with_gains(ModelParams p, const GainValues& g);
+/// The N-arm model's gains (docs/tune.md "N arms"): k_eps1 = k_eps2 = arm 1's k_eps (every arm's,
+/// TuneSpec::validate checks they are equal), k_delta, k_p = arm 1's k_p, the excitation amplitude.
+GainValues gains_of(const NArmParams& p);
+/// The N-arm parameters with the gains applied: every arm's k_eps = k_eps1 (k_eps2 is tied to it),
+/// k_delta, every arm's k_p and k_t scaled by k_p / (arm 1's k_p), phi_dot^d's amplitude.
+NArmParams with_gains(NArmParams p, const GainValues& g);
 
 struct GainBounds {
   double lo = 0, hi = 0;
@@ -92,6 +100,10 @@ struct TuneSpec {
   double margin_eval = 0.1;          ///< gain_margin(): the reported relative perturbation
   int margin_points = 3;             ///< points per gain axis of the margin grid (2: the 2^3 corners only)
   double sensitivity_step = 0.01;    ///< gain_margin(): relative step h of the central difference
+  /// Set: tune the N-arm model (model/narm.hpp) at these parameters instead of (39) on `base`
+  /// (docs/tune.md "N arms"): the band is on max_i |d_hat_i - d| / d, no certified set, and the
+  /// options without an N-arm meaning (emulation, robust sets, margins, k_eps2 untied) are rejected.
+  std::optional<NArmParams> narm;
   int n_free() const;
   void validate() const;             ///< throws std::invalid_argument naming the field
   /// validate(), and that the free gains exist in `base` (excitation: a sinusoidal motion.phi_dot).
