@@ -15,8 +15,9 @@
 // type specialises it to change how the formulas run, not what they are: the
 // SIMD lanes (model/reduced_lanes_kernel.hpp) blend both branches per lane under a
 // mask and divide once, multiplying by 1/D (one division instead of three per
-// right-hand side); an interval type would hull both branches where the
-// condition is undecided.
+// right-hand side); the lanes' interval type (integrate/lane_interval.hpp, the
+// event screen) hulls both branches where a lane's condition is undecided. MPFI's
+// interval (verify/interval.hpp) uses this primary template: its conditions are bools.
 /// A closed form is folded into its caller for every number type: the lanes'
 /// stages evaluate them in one expression (an out-of-line call per stage would
 /// cost, and would change where the compiler contracts to FMA).

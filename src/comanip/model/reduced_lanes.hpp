@@ -9,7 +9,8 @@
 // rule, dense output, breakpoint restarts, output grid, event scan at the
 // step's end and n_scan = 3 interior points, Illinois root location, and
 // underflow-at-a-root events. The scan's interior points are skipped where an
-// interval bound proves that no event changes sign at them (the model's
+// interval bound (a screen widened far above rounding, not an outward-rounded
+// proof) shows that no event changes sign at them (the model's
 // screen; bit-identical results); DOP853's three dense-output stages are then
 // skipped too unless an output time falls inside the step. The only arithmetic
 // differences are the lanes' own sin/cos (within 1.1e-16 of libm), libmvec's pow
