@@ -82,4 +82,21 @@ class Cli : public ::testing::Test {
   }
 };
 
+/// The data rows of a CSV text (its '#' metadata lines dropped).
+inline std::vector<std::string> data_lines(const std::string& text) {
+  std::vector<std::string> v;
+  std::istringstream s(text);
+  for (std::string l; std::getline(s, l);)
+    if (!l.empty() && l[0] != '#') v.push_back(l);
+  return v;
+}
+
+/// The comma-separated fields of one CSV row.
+inline std::vector<std::string> fields(const std::string& line) {
+  std::vector<std::string> v;
+  std::istringstream s(line);
+  for (std::string f; std::getline(s, f, ',');) v.push_back(f);
+  return v;
+}
+
 }  // namespace comanip_cli_test

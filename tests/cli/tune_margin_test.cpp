@@ -10,21 +10,6 @@ using namespace comanip_cli_test;
 
 const std::string small = "tune --no-certified --set integrator.horizon=10";
 
-std::vector<std::string> data_lines(const std::string& text) {
-  std::vector<std::string> v;
-  std::istringstream s(text);
-  for (std::string l; std::getline(s, l);)
-    if (!l.empty() && l[0] != '#') v.push_back(l);
-  return v;
-}
-
-std::vector<std::string> fields(const std::string& line) {
-  std::vector<std::string> v;
-  std::stringstream s(line);
-  for (std::string f; std::getline(s, f, ',');) v.push_back(f);
-  return v;
-}
-
 TEST_F(Cli, TuneRejectsBadMarginAndObjective) {
   expect_bad_input(small + " --margin -0.1 --out T.csv", "tune.margin must be in [0, 1), got -0.1");
   expect_bad_input(small + " --margin 2 --out T.csv", "tune.margin must be in [0, 1), got 2");

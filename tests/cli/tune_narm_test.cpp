@@ -11,21 +11,6 @@ namespace {
 
 using namespace comanip_cli_test;
 
-std::vector<std::string> data_lines(const std::string& text) {
-  std::vector<std::string> v;
-  std::istringstream s(text);
-  for (std::string l; std::getline(s, l);)
-    if (!l.empty() && l[0] != '#') v.push_back(l);
-  return v;
-}
-
-std::vector<std::string> fields(const std::string& line) {
-  std::vector<std::string> v;
-  std::istringstream s(line);
-  for (std::string f; std::getline(s, f, ',');) v.push_back(f);
-  return v;
-}
-
 std::size_t column(const std::string& header, const std::string& name) {
   const auto f = fields(header);
   for (std::size_t i = 0; i < f.size(); ++i)

@@ -11,14 +11,6 @@ using namespace comanip_cli_test;
 
 const std::string small = "tune --no-certified --set integrator.horizon=60";
 
-std::vector<std::string> data_lines(const std::string& text) {
-  std::vector<std::string> v;
-  std::istringstream s(text);
-  for (std::string l; std::getline(s, l);)
-    if (!l.empty() && l[0] != '#') v.push_back(l);
-  return v;
-}
-
 TEST_F(Cli, TuneRejectsBadInput) {
   expect_bad_input(small + " --bound k_delta=1000:1 --out T.csv", "k_delta");
   expect_bad_input(small + " --bound k_delta=1000:1 --out T.csv", "lower bound");

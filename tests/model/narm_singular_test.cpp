@@ -18,19 +18,14 @@
 #include "comanip/model/coordination.hpp"
 #include "comanip/model/narm.hpp"
 #include "problems/model_states.hpp"
+#include "problems/run_cvode.hpp"
 
 namespace comanip {
 namespace {
 
 using testing::machine_eps;
 
-template <class Model>
-RunResult<Model::dim> run_cvode(const Model& m, const typename Model::State& x0, const IntegratorOptions& opt,
-                                const std::function<void(double, const typename Model::State&)>& observe) {
-  opt.validate();
-  CvodeStepper<Model> stepper(opt);
-  return run(m, stepper, x0, opt, observe);
-}
+using testing::run_cvode;
 
 /// The eigenvalues of Z^T B Z (ascending) from a null-space basis computed here (SVD of the
 /// grasp matrix at the current grasps R(phi_o) r_i) and B from the state and the parameters

@@ -23,21 +23,14 @@
 #include "comanip/model/narm.hpp"
 #include "comanip/model/reduced.hpp"
 #include "problems/model_states.hpp"
+#include "problems/run_cvode.hpp"
 
 namespace comanip {
 namespace {
 
 using testing::machine_eps;
 
-/// One CVODE run with a type-erased observer: one instantiation of the driver per model
-/// (a lambda per call site would instantiate integrate() for three backends each).
-template <class Model>
-RunResult<Model::dim> run_cvode(const Model& m, const typename Model::State& x0, const IntegratorOptions& opt,
-                                const std::function<void(double, const typename Model::State&)>& observe) {
-  opt.validate();
-  CvodeStepper<Model> stepper(opt);
-  return run(m, stepper, x0, opt, observe);
-}
+using testing::run_cvode;
 
 // ---------------------------------------------------------------- N = 2 is the paper
 
