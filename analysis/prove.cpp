@@ -28,6 +28,7 @@
 #include "comanip/verify/reach.hpp"
 #include "comanip/version.hpp"
 #include "common.hpp"
+#include "ranks.hpp"
 
 namespace comanip::cli {
 namespace {
@@ -58,9 +59,34 @@ void same_settings(const std::string& partial, const std::string& before_level, 
     throw std::invalid_argument(fmt::format("--resume: '{}' was written with other settings", partial));
 }
 
+/// A box's outcome on one line (the journal's and the ranks' format; t and width in hex floats, exact).
+std::string format_outcome(const verify::BoxOutcome& b) {
+  std::string reason = b.reason;
+  for (char& ch : reason)
+    if (ch == '\n') ch = ' ';
+  return fmt::format("{} {:a} {} {} {:a} {}", to_string(b.fate), b.t, b.steps, b.rejected, b.width_end, reason);
+}
+
+/// Reads format_outcome's fields from l into b; false if malformed.
+bool parse_outcome(std::istream& l, verify::BoxOutcome& b) {
+  std::string fate, t, width;
+  if (!(l >> fate >> t >> b.steps >> b.rejected >> width)) return false;
+  if (fate == "converges") b.fate = verify::BoxFate::converges;
+  else if (fate == "fails") b.fate = verify::BoxFate::fails;
+  else if (fate == "unresolved") b.fate = verify::BoxFate::unresolved;
+  else return false;
+  b.t = std::strtod(t.c_str(), nullptr);
+  b.width_end = std::strtod(width.c_str(), nullptr);
+  std::getline(l, b.reason);
+  if (!b.reason.empty() && b.reason[0] == ' ') b.reason.erase(0, 1);
+  return true;
+}
+
 /// The finished nodes in a partial file written with the same settings (head); a torn
-/// last line (no newline: the run was killed while writing it) is cut off.
-std::map<std::string, std::optional<verify::BoxOutcome>> read_journal(const std::string& partial, const std::string& head) {
+/// last line (no newline: the run was killed while writing it) is ignored, and with
+/// cut_torn_line cut off the file (by the process that appends to it).
+std::map<std::string, std::optional<verify::BoxOutcome>> read_journal(const std::string& partial, const std::string& head,
+                                                                       bool cut_torn_line) {
   std::ifstream in(partial, std::ios::binary);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -75,7 +101,7 @@ std::map<std::string, std::optional<verify::BoxOutcome>> read_journal(const std:
   for (std::string line; std::getline(lines, line);) {
     ++line_no;
     std::istringstream l(line);
-    std::string kind, path, fate, t, width;
+    std::string kind, path;
     verify::BoxOutcome b;
     l >> kind >> path;
     auto bad = [&] {
@@ -87,18 +113,10 @@ std::map<std::string, std::optional<verify::BoxOutcome>> read_journal(const std:
       known[path] = std::nullopt;
       continue;
     }
-    if (kind != "leaf" || !(l >> fate >> t >> b.steps >> b.rejected >> width)) throw bad();
-    if (fate == "converges") b.fate = verify::BoxFate::converges;
-    else if (fate == "fails") b.fate = verify::BoxFate::fails;
-    else if (fate == "unresolved") b.fate = verify::BoxFate::unresolved;
-    else throw bad();
-    b.t = std::strtod(t.c_str(), nullptr);
-    b.width_end = std::strtod(width.c_str(), nullptr);
-    std::getline(l, b.reason);
-    if (!b.reason.empty() && b.reason[0] == ' ') b.reason.erase(0, 1);
+    if (kind != "leaf" || !parse_outcome(l, b)) throw bad();
     known[path] = b;
   }
-  if (keep < text.size() && ::truncate(partial.c_str(), static_cast<off_t>(keep)) != 0)
+  if (cut_torn_line && keep < text.size() && ::truncate(partial.c_str(), static_cast<off_t>(keep)) != 0)
     throw std::runtime_error(fmt::format("cannot truncate '{}'", partial));
   return known;
 }
@@ -111,6 +129,8 @@ double process_cpu_seconds() {
 }
 
 int run_prove(const ProveOptions& o) {
+  const Ranks ranks;
+  const bool writer = ranks.rank == 0;  // rank 0 writes every file and prints
   const auto command_start = std::chrono::steady_clock::now();
   const double cpu_start = process_cpu_seconds();
   auto since_start = [&] {
@@ -142,9 +162,13 @@ int run_prove(const ProveOptions& o) {
   }
   if (!(root.lo[2] > 0)) throw std::invalid_argument(fmt::format("--d-hat must be > 0, got '{}'", o.box.d_hat));
   const verify::ReducedSeriesProblem problem(c.params);
-  AtomicFile file(o.out);
+  if (ranks.size > 1 && !o.certificate.empty())
+    throw std::invalid_argument(fmt::format(
+        "--certificate needs a single process, got {} (mpirun): each rank keeps its boxes' enclosure chains", ranks.size));
+  std::unique_ptr<AtomicFile> file;
+  if (writer) file = std::make_unique<AtomicFile>(o.out);
   std::unique_ptr<AtomicFile> trace_file;
-  if (!o.trace.empty()) trace_file = std::make_unique<AtomicFile>(o.trace);
+  if (writer && !o.trace.empty()) trace_file = std::make_unique<AtomicFile>(o.trace);
   std::unique_ptr<AtomicFile> certificate_file;
   if (!o.certificate.empty()) certificate_file = std::make_unique<AtomicFile>(o.certificate);
   const std::string partial = o.out + ".partial";
@@ -173,14 +197,14 @@ int run_prove(const ProveOptions& o) {
   double horizon_c = c.integrator.horizon;
   const Signal& w = c.params.motion.phi_dot;
   if (w.kind == Signal::Kind::sinusoid && w.omega != 0) horizon_c = std::max(horizon_c, 2 * std::numbers::pi / std::abs(w.omega) + 1);
-  fmt::print(stderr, "comanip prove: proving c_lo (sensing {}) ...\n", o.ideal_sensing ? "ideal" : "(44)");
-  const CertifiedSet cert = certified_set(c.params, horizon_c, o.ideal_sensing);
+  if (writer) fmt::print(stderr, "comanip prove: proving c_lo (sensing {}) ...\n", o.ideal_sensing ? "ideal" : "(44)");
+  const CertifiedSet cert = certified_set(c.params, horizon_c, o.ideal_sensing);  // on every rank (deterministic)
   if (!(cert.level > 0)) throw std::invalid_argument(fmt::format("no certified set to reach: {}", cert.method));
-  fmt::print(stderr, "comanip prove: c_lo = {:.9g}; boxes ...\n", cert.level);
+  if (writer) fmt::print(stderr, "comanip prove: c_lo = {:.9g}; boxes on {} process(es) ...\n", cert.level, ranks.size);
   // --timing: every node of the tree proved in this run, as it finishes (flushed line by line,
   // so a run stopped early keeps its time stamps); times from the start of the command
   std::FILE* timing = nullptr;
-  if (!o.timing.empty()) {
+  if (writer && !o.timing.empty()) {
     timing = std::fopen(o.timing.c_str(), "wb");
     if (!timing) throw std::invalid_argument(fmt::format("cannot write '{}'", o.timing));
     const auto [wall, cpu] = since_start();
@@ -215,11 +239,14 @@ int run_prove(const ProveOptions& o) {
   // Every finished node of the tree goes to OUT.partial as it finishes (--resume reads it back).
   const std::string head = text;
   verify::RegionJournal journal;
-  if (o.resume) journal.known = read_journal(partial, head);
-  std::FILE* jf = std::fopen(partial.c_str(), o.resume ? "ab" : "wb");
-  if (!jf) throw std::invalid_argument(fmt::format("cannot write '{}'", partial));
-  if (!o.resume) std::fputs(head.c_str(), jf);
-  journal.record = [&](const std::string& path, const verify::ProvenBox* leaf) {
+  if (o.resume) journal.known = read_journal(partial, head, writer);  // every rank resumes from it
+  std::FILE* jf = nullptr;
+  if (writer) {
+    jf = std::fopen(partial.c_str(), o.resume ? "ab" : "wb");
+    if (!jf) throw std::invalid_argument(fmt::format("cannot write '{}'", partial));
+    if (!o.resume) std::fputs(head.c_str(), jf);
+  }
+  if (writer) journal.record = [&](const std::string& path, const verify::ProvenBox* leaf) {
     if (timing) {
       const auto [wall, cpu] = since_start();
       std::string box = ",,,,,";
@@ -235,23 +262,42 @@ int run_prove(const ProveOptions& o) {
                  timing);
       std::fflush(timing);
     }
-    if (!leaf) {
-      std::fprintf(jf, "split r%s\n", path.c_str());
-    } else {
-      const auto& b = leaf->outcome;
-      std::string reason = b.reason;
-      for (char& ch : reason)
-        if (ch == '\n') ch = ' ';
-      std::fputs(fmt::format("leaf r{} {} {:a} {} {} {:a} {}\n", path, to_string(b.fate), b.t, b.steps, b.rejected,
-                             b.width_end, reason)
-                     .c_str(),
-                 jf);
-    }
+    if (!leaf) std::fprintf(jf, "split r%s\n", path.c_str());
+    else std::fputs(fmt::format("leaf r{} {}\n", path, format_outcome(leaf->outcome)).c_str(), jf);
     std::fflush(jf);
+  };
+  // Under mpirun: each round's outcomes, one line per box ("index outcome", or "error message"),
+  // gathered from every rank in rank order and handed to all.
+  verify::RegionRanks region_ranks{ranks.rank, ranks.size, {}};
+  long round = 0;
+  region_ranks.share = [&](const std::vector<std::pair<long, verify::BoxOutcome>>& mine, const std::string& error) {
+    std::string text;
+    if (!error.empty()) {
+      std::string e = error;
+      for (char& ch : e)
+        if (ch == '\n') ch = ' ';
+      text += "error " + e + "\n";
+    }
+    for (const auto& [i, b] : mine) text += fmt::format("{} {}\n", i, format_outcome(b));
+    const std::string all = ranks.all_gather(text, static_cast<int>(round++ % 1000000));
+    std::pair<std::vector<std::pair<long, verify::BoxOutcome>>, std::string> out;
+    std::istringstream lines(all);
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind("error ", 0) == 0) {
+        if (out.second.empty()) out.second = line.substr(6);
+        continue;
+      }
+      std::istringstream l(line);
+      long i = -1;
+      verify::BoxOutcome b;
+      if (!(l >> i) || !parse_outcome(l, b)) throw std::runtime_error("prove: a rank sent a malformed outcome: " + line);
+      out.first.emplace_back(i, std::move(b));
+    }
+    return out;
   };
   double last_report = 0;
   const auto leaves = verify::prove_region(problem, root, cert.level, ro, [&](const std::vector<verify::ProvenBox>& done) {
-    if (seconds() - last_report >= 2) {  // a line every 2 s at most, after a leaf
+    if (writer && seconds() - last_report >= 2) {  // a line every 2 s at most, after a leaf
       last_report = seconds();
       double v[3]{};
       for (const auto& b : done) v[static_cast<int>(b.outcome.fate)] += b.box.volume();
@@ -259,7 +305,8 @@ int run_prove(const ProveOptions& o) {
       fmt::print(stderr, "  {} leaves, {:.1f} s: converges {:.4f}, fails {:.4f}, unresolved {:.4f} of the box volume\n",
                  done.size(), seconds(), v[0] / total, v[1] / total, v[2] / total);
     }
-  }, &journal);
+  }, &journal, &region_ranks);
+  if (!writer) return 0;
   if (std::fclose(jf) != 0) throw std::runtime_error(fmt::format("writing '{}' failed", partial));
   if (timing && std::fclose(timing) != 0) throw std::runtime_error(fmt::format("writing '{}' failed", o.timing));
   const double elapsed = seconds();
@@ -279,7 +326,7 @@ int run_prove(const ProveOptions& o) {
     ++count[static_cast<int>(b.outcome.fate)];
     steps += b.outcome.steps;
   }
-  file.write(text);
+  file->write(text);
   if (certificate_file) {
     if (!cert.proof) throw std::invalid_argument(fmt::format("no c_lo certificate to embed: {}", cert.method));
     std::ostringstream level, body;
@@ -287,7 +334,7 @@ int run_prove(const ProveOptions& o) {
     verify::write_reach_certificate({&problem, ro, root, cert.level, level.str()}, leaves, body);
     certificate_file->write(body.str());
   }
-  file.commit();
+  file->commit();
   if (trace_file) trace_file->commit();
   if (certificate_file) certificate_file->commit();
   std::remove(partial.c_str());

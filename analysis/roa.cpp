@@ -22,10 +22,8 @@
 #include "comanip/verify/prover.hpp"
 #include "comanip/version.hpp"
 #include "common.hpp"
+#include "ranks.hpp"
 
-#ifdef COMANIP_WITH_MPI
-#include <mpi.h>
-#endif
 
 namespace comanip::cli {
 namespace {
@@ -180,49 +178,6 @@ std::string summary_markdown(const RoaSummary& s, const CertifiedSet& cert, cons
                       deg(r.eps1), deg(r.eps2), r.d_hat, to_string(r.fate), r.t_end, r.reason);
   return md;
 }
-
-/// The process group of an `mpirun -np N comanip roa ...` launch (a single
-/// process otherwise): rank 0 writes; chunk k of the sweep belongs to rank k % N.
-struct Ranks {
-  int rank = 0, size = 1;
-#ifdef COMANIP_WITH_MPI
-  bool owned = false;
-  Ranks() {
-    if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMI_SIZE")) return;  // not launched by mpirun
-    int inited = 0;
-    MPI_Initialized(&inited);
-    if (!inited) {
-      MPI_Init(nullptr, nullptr);
-      owned = true;
-    }
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-  }
-  ~Ranks() {
-    if (owned) MPI_Finalize();
-  }
-  long broadcast(long v) const {
-    if (size > 1) MPI_Bcast(&v, 1, MPI_LONG, 0, MPI_COMM_WORLD);
-    return v;
-  }
-  void send(const std::string& text, int tag) const {
-    MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, 0, tag, MPI_COMM_WORLD);
-  }
-  std::string receive(int from, int tag) const {
-    MPI_Status st;
-    MPI_Probe(from, tag, MPI_COMM_WORLD, &st);
-    int n = 0;
-    MPI_Get_count(&st, MPI_CHAR, &n);
-    std::string text(static_cast<std::size_t>(n), '\0');
-    MPI_Recv(text.data(), n, MPI_CHAR, from, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    return text;
-  }
-#else
-  long broadcast(long v) const { return v; }
-  void send(const std::string&, int) const {}
-  std::string receive(int, int) const { return {}; }
-#endif
-};
 
 int run_roa_cmd(const RoaOptions& o) {
   const Ranks ranks;

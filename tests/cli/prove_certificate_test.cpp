@@ -139,4 +139,36 @@ TEST_F(Cli, ProveTimingStampsEveryNode) {
   EXPECT_GT(cpu, 0.0);
 }
 
+#ifdef COMANIP_TEST_MPI
+/// Under mpirun the boxes of each depth are shared out by rank (box i to rank i % N) and
+/// every rank's outcomes gathered after each depth: the leaves, the CSV and its bytes are
+/// the threaded run's, for 2 and 3 ranks; a partial file resumes under mpirun to the same
+/// bytes; a certificate (whose chains stay on their rank) is refused.
+TEST_F(Cli, ProveOverMpiRanksEqualsTheThreadedRun) {
+  const std::string region =
+      "prove --scenario fig8 --ideal-sensing --eps1-deg 12:30 --eps2-deg 12:30 --d-hat 0.6:0.8 --depth 2 --horizon 30";
+  ASSERT_EQ(run(region + " --out T.csv --threads 2").status, 0);
+  auto mpirun = [&](int np, const std::string& args) {
+    return shell("env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 '" COMANIP_MPIEXEC
+                 "' -np " + std::to_string(np) + " --oversubscribe '" COMANIP_BINARY "' " + args);
+  };
+  for (int np : {2, 3}) {
+    const Outcome m = mpirun(np, region + " --out M.csv");
+    ASSERT_EQ(m.status, 0) << m.err;
+    EXPECT_NE(m.err.find("on " + std::to_string(np) + " process(es)"), std::string::npos) << m.err;
+    EXPECT_EQ(slurp(dir / "M.csv"), slurp(dir / "T.csv")) << np << " ranks";
+    EXPECT_FALSE(fs::exists(dir / "M.csv.partial"));
+  }
+  const std::string ref = slurp(dir / "T.csv");
+  write("K.csv.partial", ref.substr(0, ref.find("\n0,") + 1) + "split r\nsplit r0\nleaf r00 conv");
+  const Outcome r = mpirun(2, region + " --resume --out K.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(dir / "K.csv"), ref);
+  const Outcome c = mpirun(2, region + " --out C.csv --certificate C.cert");
+  EXPECT_EQ(c.status, 2) << c.err;
+  EXPECT_NE(c.err.find("--certificate needs a single process"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(dir / "C.cert"));
+}
+#endif
+
 }  // namespace

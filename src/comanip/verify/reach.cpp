@@ -175,16 +175,22 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
 std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
                                     const ReachOptions& o,
                                     const std::function<void(const std::vector<ProvenBox>&)>& progress,
-                                    const RegionJournal* journal) {
+                                    const RegionJournal* journal, const RegionRanks* ranks) {
   o.validate();
   for (int i = 0; i < 3; ++i)
     if (!(root.lo[i] <= root.hi[i]) || !std::isfinite(root.lo[i]) || !std::isfinite(root.hi[i]))
       throw std::invalid_argument(fmt::format("box coordinate {} must be finite with lo <= hi, got [{}, {}]", i,
                                               root.lo[i], root.hi[i]));
   if (!(root.lo[2] > 0)) throw std::invalid_argument(fmt::format("box d_hat must be > 0, got {}", root.lo[2]));
-  // Breadth first, one round per depth, the boxes of a round in parallel; each box's
-  // place in the tree is its path ('0' the lower half, '1' the upper), and the leaves
-  // sorted by path are in depth-first order: the output does not depend on the threads.
+  const int rank = ranks ? ranks->rank : 0, size = ranks ? ranks->size : 1;
+  if (size < 1 || rank < 0 || rank >= size || (size > 1 && !ranks->share))
+    throw std::invalid_argument(fmt::format("prove: rank {} of {} processes", rank, size));
+  if (size > 1 && o.record_chain)
+    throw std::invalid_argument("prove: enclosure chains for a certificate need a single process");
+  // Breadth first, one round per depth, the boxes of a round in parallel (rank i % size
+  // proves box i); each box's place in the tree is its path ('0' the lower half, '1' the
+  // upper), and the leaves sorted by path are in depth-first order: the output does not
+  // depend on the threads or ranks.
   struct Node {
     InitialBox box;
     int depth = 0;
@@ -204,11 +210,33 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
   std::vector<Node> frontier{{root, 0, ""}};
   std::vector<ProvenBox> done;
   std::vector<std::string> done_path;
-  std::exception_ptr error;
   while (!frontier.empty()) {
     const long n = static_cast<long>(frontier.size());
     std::vector<ProvenBox> results(frontier.size());
-    std::vector<char> split(frontier.size(), 0);
+    std::vector<char> split(frontier.size(), 0), resumed(frontier.size(), 0), proved(frontier.size(), 0);
+    std::exception_ptr error;
+    std::string error_text;
+    // whether node i, with its outcome in results[i], is split (and otherwise a leaf)
+    auto splits = [&](long i) {
+      const Node& node = frontier[static_cast<std::size_t>(i)];
+      const ProvenBox& pb = results[static_cast<std::size_t>(i)];
+      const bool more = !resumed[static_cast<std::size_t>(i)] && pb.outcome.fate == BoxFate::unresolved &&
+                        node.depth < o.max_depth;
+      const auto [k, at] = halving(node.box);
+      return more && at > node.box.lo[k] && at < node.box.hi[k];
+    };
+    // a finished node: a leaf goes to done and progress; the journal records it (under the lock)
+    auto finish = [&](long i) {
+      const Node& node = frontier[static_cast<std::size_t>(i)];
+      const ProvenBox& pb = results[static_cast<std::size_t>(i)];
+      if (!split[static_cast<std::size_t>(i)]) {
+        done.push_back(pb);
+        done_path.push_back(node.path);
+        if (progress) progress(done);
+      }
+      if (!resumed[static_cast<std::size_t>(i)] && journal && journal->record)
+        journal->record(node.path, split[static_cast<std::size_t>(i)] ? nullptr : &pb);
+    };
 #pragma omp parallel for schedule(dynamic, 1) num_threads(o.threads)
     for (long i = 0; i < n; ++i) {
       const Node& node = frontier[static_cast<std::size_t>(i)];
@@ -218,30 +246,42 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
         const auto it = journal->known.find(node.path);
         if (it != journal->known.end()) prior = &it->second;
       }
-      const bool resumed = prior != nullptr;
-      if (resumed && !*prior) {  // split
+      resumed[static_cast<std::size_t>(i)] = prior != nullptr;
+      if (prior && !*prior) {  // split
         split[static_cast<std::size_t>(i)] = 1;
         continue;
       }
+      if (!prior && i % size != rank) continue;  // another rank's box
       try {
-        pb = ProvenBox{node.box, node.depth, resumed ? **prior : prove_box(problem, node.box, c_lo, o)};
+        pb = ProvenBox{node.box, node.depth, prior ? **prior : prove_box(problem, node.box, c_lo, o)};
+      } catch (const std::exception& e) {
+#pragma omp critical(comanip_prove_region)
+        if (!error) error = std::current_exception(), error_text = e.what();
+        continue;
       } catch (...) {
 #pragma omp critical(comanip_prove_region)
-        if (!error) error = std::current_exception();
+        if (!error) error = std::current_exception(), error_text = "unknown error";
         continue;
       }
-      const bool more = !resumed && pb.outcome.fate == BoxFate::unresolved && node.depth < o.max_depth;
-      const auto [k, at] = halving(node.box);
-      split[static_cast<std::size_t>(i)] = more && at > node.box.lo[k] && at < node.box.hi[k];
+      proved[static_cast<std::size_t>(i)] = !prior;
+      split[static_cast<std::size_t>(i)] = splits(i);
 #pragma omp critical(comanip_prove_region)
-      {
-        if (!split[static_cast<std::size_t>(i)]) {
-          done.push_back(pb);
-          done_path.push_back(node.path);
-          if (progress) progress(done);
-        }
-        if (!resumed && journal && journal->record)
-          journal->record(node.path, split[static_cast<std::size_t>(i)] ? nullptr : &pb);
+      finish(i);
+    }
+    if (size > 1) {  // every rank's outcomes of this round, the same on all ranks
+      std::vector<std::pair<long, BoxOutcome>> mine;
+      for (long i = 0; i < n; ++i)
+        if (proved[static_cast<std::size_t>(i)]) mine.emplace_back(i, results[static_cast<std::size_t>(i)].outcome);
+      auto [all, any_error] = ranks->share(mine, error ? error_text : std::string());
+      if (error) std::rethrow_exception(error);
+      if (!any_error.empty()) throw std::runtime_error(any_error);
+      for (auto& [i, outcome] : all) {
+        if (i < 0 || i >= n || i % size == rank || resumed[static_cast<std::size_t>(i)])
+          continue;  // this rank's own, or known to every rank from the journal
+        const Node& node = frontier[static_cast<std::size_t>(i)];
+        results[static_cast<std::size_t>(i)] = ProvenBox{node.box, node.depth, std::move(outcome)};
+        split[static_cast<std::size_t>(i)] = splits(i);
+        finish(i);
       }
     }
     if (error) std::rethrow_exception(error);

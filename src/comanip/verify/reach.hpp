@@ -127,14 +127,29 @@ struct RegionJournal {
   std::function<void(const std::string& path, const ProvenBox* leaf)> record;
 };
 
+/// The processes of a distributed bisection (comanip prove under mpirun): box i of each
+/// round (one depth) is proved by rank i % size; share(mine) is called by every rank once
+/// per round with the outcomes it proved (box index, outcome; chains are not shared) and
+/// returns every rank's, so that all ranks go on with the same tree. A rank whose round
+/// failed passes its error's message in share's second argument; share returns the first
+/// such message of any rank in its second result (prove_region then throws it everywhere).
+struct RegionRanks {
+  int rank = 0, size = 1;
+  std::function<std::pair<std::vector<std::pair<long, BoxOutcome>>, std::string>(
+      const std::vector<std::pair<long, BoxOutcome>>& mine, const std::string& error)>
+      share;
+};
+
 /// Bisection: a box neither converging nor failing is split in half along its widest
 /// coordinate (relative to the root box) until options.max_depth; leaves in depth-first
-/// order (the same for every run and thread count). progress(the leaves so far, in the
-/// order they finished) is called under a lock.
+/// order (the same for every run, thread and rank count). progress(the leaves so far, in
+/// the order they finished) is called under a lock; journal->record for every node
+/// finished in this run (with ranks: for the other ranks' nodes after each round).
+/// @pre with ranks->size > 1, no ReachOptions::record_chain (chains stay on their rank).
 std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const InitialBox& root, double c_lo,
                                     const ReachOptions& options,
                                     const std::function<void(const std::vector<ProvenBox>&)>& progress = {},
-                                    const RegionJournal* journal = nullptr);
+                                    const RegionJournal* journal = nullptr, const RegionRanks* ranks = nullptr);
 
 /// What a certificate of proven boxes records about the problem (reach_certificate.cpp).
 struct ReachCertificateInput {
