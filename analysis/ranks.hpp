@@ -26,7 +26,7 @@ class Ranks {
   std::string all_gather(const std::string& text, int tag) const;
 
  private:
-  bool owned_ = false;
+  [[maybe_unused]] bool owned_ = false;  // this process called MPI_Init (unused without MPI)
 };
 
 }  // namespace comanip::cli
