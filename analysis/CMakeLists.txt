@@ -8,6 +8,11 @@ target_link_libraries(comanip_commands PUBLIC comanip::comanip CLI11::CLI11 PRIV
 # CLI11 (header-only) and the config layer, parsed once for the ten subcommand files.
 target_precompile_headers(comanip_commands PRIVATE <CLI/CLI.hpp> <fmt/format.h>
                           "${PROJECT_SOURCE_DIR}/src/comanip/io/config.hpp")
+# and compiled five files per translation unit: each file alone costs about 5 s of CPU for
+# the precompiled header and CLI11's instantiations before its own code (GCC 12, -O3: the
+# ten files 80 s one by one, 26 s in two batches of five; docs/performance.md "Build time").
+# Their helpers live in unnamed namespaces, so two files must not define the same name.
+set_target_properties(comanip_commands PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
 # Where `comanip reproduce` and `forcemap --plot` find the studies (analysis/common.cpp):
 # installed beside bin/, else this source tree.
 file(RELATIVE_PATH studies_rel ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/comanip/studies)

@@ -62,4 +62,9 @@ std::array<std::array<double, 2>, 3> StartBoxOptions::parse() const {
   return {range("--eps1-deg", eps1, deg), range("--eps2-deg", eps2, deg), range("--d-hat", d_hat, 1.0)};
 }
 
+std::string sibling(const std::string& out, const std::string& suffix) {
+  std::filesystem::path p(out);
+  return (p.parent_path() / (p.stem().string() + suffix)).string();
+}
+
 }  // namespace comanip::cli

@@ -42,4 +42,7 @@ struct StartBoxOptions {
 /// source tree's studies/ this build was configured from; else ./studies.
 std::filesystem::path studies_dir(const std::string& override_dir = {});
 
+/// A file beside out: its directory and stem with suffix (forcemap's "_zeroset.csv", tune's "-best.csv").
+std::string sibling(const std::string& out, const std::string& suffix);
+
 }  // namespace comanip::cli

@@ -31,11 +31,6 @@ struct ForcemapOptions {
   bool plot = false, no_zeroset = false;
 };
 
-std::string sibling(const std::string& out, const std::string& suffix) {
-  std::filesystem::path p(out);
-  return (p.parent_path() / (p.stem().string() + suffix)).string();
-}
-
 /// Streams rows to the file in chunks: a 1000 x 1000 x 3 map does not fit one string comfortably.
 class RowWriter {
  public:

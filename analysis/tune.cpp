@@ -32,11 +32,6 @@ struct TuneOptions {
   std::string out = "tune.csv";
 };
 
-std::string sibling(const std::string& out, const std::string& suffix) {
-  std::filesystem::path p(out);
-  return (p.parent_path() / (p.stem().string() + suffix)).string();
-}
-
 std::string join(const std::vector<double>& v) {
   std::string s;
   for (double x : v) s += (s.empty() ? "" : ",") + fmt::format("{}", x);
