@@ -166,8 +166,11 @@ TEST_P(Interrupted, SimulateLeavesNothingUnderTheFinalNameAndRerunsToTheSameByte
 
 // reproduce writes each study's files atomically as it finishes the study; an
 // interruption after the first study leaves those files complete and nothing else.
+// After fig8 the run goes on with fig9 and tune (0.4 s of CPU at -O3, 2 s under ASan),
+// long enough to be interrupted; it was the experiment study (1.8 s, 24 s under ASan),
+// whose three runs made this the longest test of the asan preset.
 const std::vector<std::string> small_reproduce{"reproduce", "--only", "fig8", "--only",    "fig9",
-                                               "--only",    "experiment", "--no-plots", "--out", "out"};
+                                               "--only",    "tune", "--no-plots", "--out", "out"};
 
 TEST_P(Interrupted, ReproduceKeepsOnlyCompleteFilesAndRerunsToTheSameBytes) {
   const int sig = GetParam();
