@@ -36,7 +36,7 @@ namespace {
 struct ProveOptions {
   ConfigOptions config;
   StartBoxOptions box;
-  std::string out = "prove.csv", trace, certificate, timing;
+  std::string out = "prove.csv", trace, certificate, timing, box_order = "breadth";
   double horizon = 300, h_max = 0.5, max_width = 4, after_touch = 5;
   int order = 8, depth = 6, threads = 1;
   bool ideal_sensing = false, resume = false;
@@ -149,6 +149,7 @@ int run_prove(const ProveOptions& o) {
   ro.integrator.h_max = o.h_max;
   ro.record_chain = !o.certificate.empty();
   ro.threads = o.threads;
+  ro.order = o.box_order == "best" ? verify::ReachOptions::Order::best : verify::ReachOptions::Order::breadth;
   ro.validate();
   verify::InitialBox root;
   const auto ranges = o.box.parse();
@@ -209,12 +210,12 @@ int run_prove(const ProveOptions& o) {
     if (!timing) throw std::invalid_argument(fmt::format("cannot write '{}'", o.timing));
     const auto [wall, cpu] = since_start();
     std::fputs(fmt::format("# comanip prove --timing: one line per node of the bisection proved in this run, in the "
-                           "order they finished\n# threads: {}\n# c_lo proof done: wall_s {:.6f}, cpu_s {:.6f}\n"
+                           "order they finished\n# threads: {}\n# processes: {}\n# order: {}\n# c_lo proof done: wall_s {:.6f}, cpu_s {:.6f}\n"
                            "# wall_s, cpu_s: wall-clock and process CPU seconds since the command started\n"
                            "# eps1_lo .. d_hat_hi: a leaf's box (rad, rad, m), as in --out\n"
                            "path,depth,node,fate,volume_fraction,wall_s,cpu_s,eps1_lo,eps1_hi,eps2_lo,eps2_hi,d_hat_lo,"
                            "d_hat_hi\n",
-                           ro.threads, wall, cpu)
+                           ro.threads, ranks.size, o.box_order, wall, cpu)
                    .c_str(),
                timing);
     std::fflush(timing);
@@ -359,6 +360,11 @@ std::function<int()> add_prove(CLI::App& app) {
   sub->add_option("--depth", o->depth, "bisection depth limit")->capture_default_str();
   sub->add_option("--order", o->order, "Taylor order")->capture_default_str();
   sub->add_option("--threads", o->threads, "boxes proved in parallel (the output does not depend on it)")
+      ->capture_default_str();
+  sub->add_option("--box-order", o->box_order,
+                  "breadth: one depth after another; best: first the boxes whose parent's enclosure lasted longest "
+                  "(the leaves and the output are the same, only a run stopped early differs)")
+      ->check(CLI::IsMember({"breadth", "best"}))
       ->capture_default_str();
   sub->add_option("--h-max", o->h_max, "largest step, a power of two [s]")->capture_default_str();
   sub->add_option("--max-width", o->max_width, "give up on a box whose enclosure gets wider")->capture_default_str();

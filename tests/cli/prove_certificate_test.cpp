@@ -139,6 +139,29 @@ TEST_F(Cli, ProveTimingStampsEveryNode) {
   EXPECT_GT(cpu, 0.0);
 }
 
+/// --box-order best proves the pending boxes whose parent's enclosure lasted longest first:
+/// the same leaves and output bytes as breadth first (every unresolved box above --depth is
+/// split in either order), in another order (at depth 4 the pool outgrows a round of 8).
+TEST_F(Cli, ProveBestFirstOrderGivesTheSameLeavesInAnotherOrder) {
+  const std::string region =
+      "prove --scenario fig8 --ideal-sensing --eps1-deg -40:40 --eps2-deg -40:40 --d-hat 0.5:1.0 --depth 4 --horizon 3";
+  ASSERT_EQ(run(region + " --out A.csv --timing A-t.csv").status, 0);
+  ASSERT_EQ(run(region + " --box-order best --out B.csv --timing B-t.csv").status, 0);
+  EXPECT_EQ(slurp(dir / "B.csv"), slurp(dir / "A.csv"));
+  auto nodes = [&](const char* file) {  // the node paths in the order they finished
+    std::vector<std::string> paths;
+    std::istringstream in(slurp(dir / file));
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("r", 0) == 0) paths.push_back(line.substr(0, line.find(',')));
+    return paths;
+  };
+  const auto a = nodes("A-t.csv"), b = nodes("B-t.csv");
+  EXPECT_EQ(std::multiset<std::string>(a.begin(), a.end()), std::multiset<std::string>(b.begin(), b.end()));
+  EXPECT_NE(a, b) << "best first proved the boxes in the breadth-first order";
+  EXPECT_NE(slurp(dir / "B-t.csv").find("# order: best\n"), std::string::npos);
+  expect_bad_input(region + " --box-order depth --out C.csv", "--box-order");
+}
+
 #ifdef COMANIP_TEST_MPI
 /// Under mpirun the boxes of each depth are shared out by rank (box i to rank i % N) and
 /// every rank's outcomes gathered after each depth: the leaves, the CSV and its bytes are

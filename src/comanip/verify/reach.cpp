@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 
@@ -187,14 +188,17 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
     throw std::invalid_argument(fmt::format("prove: rank {} of {} processes", rank, size));
   if (size > 1 && o.record_chain)
     throw std::invalid_argument("prove: enclosure chains for a certificate need a single process");
-  // Breadth first, one round per depth, the boxes of a round in parallel (rank i % size
-  // proves box i); each box's place in the tree is its path ('0' the lower half, '1' the
-  // upper), and the leaves sorted by path are in depth-first order: the output does not
-  // depend on the threads or ranks.
+  // In rounds (breadth first: one depth per round; best first: the best boxes of the
+  // pool), the boxes of a round in parallel (rank i % size proves box i); each box's
+  // place in the tree is its path ('0' the lower half, '1' the upper), and the leaves
+  // sorted by path are in depth-first order. Every unresolved box above max_depth is
+  // split whatever the order, so the leaves, and the output, do not depend on the order,
+  // the threads or the ranks.
   struct Node {
     InitialBox box;
     int depth = 0;
     std::string path;
+    double priority = 0;  ///< Order::best: how long the parent's enclosure lasted [s]
   };
   // the widest coordinate relative to the root box, and its midpoint
   auto halving = [&](const InitialBox& b) {
@@ -207,10 +211,32 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
     }
     return std::pair<int, double>{k, 0.5 * b.lo[k] + 0.5 * b.hi[k]};
   };
-  std::vector<Node> frontier{{root, 0, ""}};
+  std::vector<Node> pool{{root, 0, "", 0}};  // the boxes not proved yet
+  std::vector<Node> frontier;                 // this round's
   std::vector<ProvenBox> done;
   std::vector<std::string> done_path;
-  while (!frontier.empty()) {
+  const std::size_t best_round = static_cast<std::size_t>(8 * o.threads * size);
+  while (!pool.empty()) {
+    if (o.order == ReachOptions::Order::breadth || pool.size() <= best_round) {
+      frontier = std::move(pool);
+      pool.clear();
+    } else {  // the best_round best boxes, in an order every rank computes alike
+      // within best_lead levels of the shallowest pending box (deeper ones wait): on its
+      // own, the parent's survival time digs deep where enclosures last but do not prove
+      int shallowest = pool.front().depth;
+      for (const Node& nd : pool) shallowest = std::min(shallowest, nd.depth);
+      constexpr int best_lead = 2;
+      std::sort(pool.begin(), pool.end(), [&](const Node& a, const Node& b) {
+        const bool wa = a.depth > shallowest + best_lead, wb = b.depth > shallowest + best_lead;
+        if (wa != wb) return wb;
+        if (a.priority != b.priority) return a.priority > b.priority;
+        if (a.depth != b.depth) return a.depth < b.depth;
+        return a.path < b.path;
+      });
+      frontier.assign(std::make_move_iterator(pool.begin()),
+                      std::make_move_iterator(pool.begin() + static_cast<std::ptrdiff_t>(best_round)));
+      pool.erase(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(best_round));
+    }
     const long n = static_cast<long>(frontier.size());
     std::vector<ProvenBox> results(frontier.size());
     std::vector<char> split(frontier.size(), 0), resumed(frontier.size(), 0), proved(frontier.size(), 0);
@@ -285,7 +311,6 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
       }
     }
     if (error) std::rethrow_exception(error);
-    std::vector<Node> next;
     for (long i = 0; i < n; ++i) {
       if (!split[static_cast<std::size_t>(i)]) continue;
       const Node& node = frontier[static_cast<std::size_t>(i)];
@@ -296,10 +321,11 @@ std::vector<ProvenBox> prove_region(const ReducedSeriesProblem& problem, const I
       left.depth = right.depth = node.depth + 1;
       left.path += '0';
       right.path += '1';
-      next.push_back(std::move(left));
-      next.push_back(std::move(right));
+      // a resumed split node's outcome is not in the journal: its children keep its priority
+      if (!resumed[static_cast<std::size_t>(i)]) left.priority = right.priority = results[static_cast<std::size_t>(i)].outcome.t;
+      pool.push_back(std::move(left));
+      pool.push_back(std::move(right));
     }
-    frontier = std::move(next);
   }
   std::vector<std::size_t> order(done.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;

@@ -78,6 +78,12 @@ struct ReachOptions {
   int max_depth = 6;          ///< bisection depth limit (prove_region)
   bool record_chain = false;  ///< keep each proven box's enclosure chain (BoxOutcome::chain) for a certificate
   int threads = 1;            ///< boxes proved in parallel (prove_region; the leaves do not depend on it)
+  /// The order prove_region proves the boxes in (the leaves do not depend on it, only how
+  /// much is proven when a run is stopped early): breadth = one depth after another;
+  /// best = among the pending boxes at most two levels deeper than the shallowest, those
+  /// whose parent's enclosure lasted longest first (then the larger), in rounds of
+  /// 8 x threads x ranks boxes (docs/prove.md §3 measures both).
+  enum class Order { breadth, best } order = Order::breadth;
   ValidatedOptions integrator;
   void validate() const;      ///< throws std::invalid_argument naming the field
 };
