@@ -16,6 +16,7 @@
 #include "comanip/analysis/roa.hpp"
 #include "comanip/analysis/roa_narm.hpp"
 #include "comanip/integrate/batch.hpp"
+#include "comanip/model/narm_lanes.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/simulate.hpp"
@@ -261,12 +262,13 @@ int run_roa_cmd(const RoaOptions& o) {
   auto run_chunk = [&](long start, long n) {
     return narm ? narm_sweep->run_chunk(start, n) : reduced_sweep->run_chunk(start, n);
   };
-  const bool lanes = !narm && reduced_sweep->lanes();
-  const std::string head =
-      header(c, spec, cert,
-             lanes ? batch::kernel_name(batch::Kernel::best)
-                   : narm ? "off (N arms run on the scalar integrators; their lanes are issue 13)" : "off",
-             o.certificate);
+  const bool lanes = narm ? narm_sweep->lanes() : reduced_sweep->lanes();
+  const bool narm_beyond_lanes = narm && narm_sweep->arms() > batch::narm_lanes_max_arms;
+  const std::string head = header(c, spec, cert,
+                                  lanes               ? batch::kernel_name(batch::Kernel::best)
+                                  : narm_beyond_lanes ? "off (the N-arm lanes hold N <= 4)"
+                                                      : "off",
+                                  o.certificate);
   if (!o.certificate.empty() && ranks.rank == 0) {
     if (!cert.proof) throw std::invalid_argument(fmt::format("--certificate: no certified set to prove: {}", cert.method));
     std::ostringstream text;

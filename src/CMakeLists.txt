@@ -18,11 +18,12 @@ target_link_libraries(comanip
          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunnonlinsolfixedpoint_shared
   PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_mpfi $<BUILD_INTERFACE:comanip_warnings>)
-# The SIMD lanes (integrate/batch.hpp, model/reduced_lanes.hpp): AVX2 + FMA, and AVX-512, in these files
+# The SIMD lanes (integrate/batch.hpp, model/reduced_lanes.hpp, model/narm_lanes.hpp): AVX2 + FMA, and AVX-512, in these files
 # only, chosen at run time by batch::best_kernel(); pow from glibc's libmvec.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  set_source_files_properties(comanip/model/reduced_lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-  set_source_files_properties(comanip/model/reduced_lanes_avx512.cpp PROPERTIES
+  set_source_files_properties(comanip/model/reduced_lanes_avx2.cpp comanip/model/narm_lanes_avx2.cpp
+                              PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(comanip/model/reduced_lanes_avx512.cpp comanip/model/narm_lanes_avx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl")
   target_link_libraries(comanip PRIVATE mvec)
 endif()
@@ -32,4 +33,5 @@ endif()
 target_precompile_headers(comanip PRIVATE <Eigen/Core> <fmt/format.h>
                           "${CMAKE_CURRENT_SOURCE_DIR}/comanip/integrate/integrate.hpp")
 set_source_files_properties(comanip/model/reduced_lanes_avx2.cpp comanip/model/reduced_lanes_avx512.cpp
+                            comanip/model/narm_lanes_avx2.cpp comanip/model/narm_lanes_avx512.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -11,6 +11,7 @@
 #include "comanip/model/narm_params.hpp"
 #include "comanip/simulate.hpp"
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,19 @@ Simulation simulate_narm_n(const Config& c, const NArmParams& np);
 template <int N>
 RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long index, double eps1,
                        double eps2, double d_hat);
+
+/// Samples of `comanip roa --model narm` in the SIMD lanes (model/narm_lanes.hpp) on up to
+/// `threads` threads: rows[k] for the start starts[k] = (eps1, eps2, d_hat), index first + k, the
+/// row classify_narm_n gives it with the same backend (odeint or dop853), up to rounding.
+/// Returns false, rows untouched, where the lanes cannot run p (narm_lanes_runnable).
+template <int N>
+bool classify_narm_lanes_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long first,
+                           const std::vector<std::array<double, 3>>& starts, std::vector<RoaRow>& rows, int threads);
+
+/// Whether the lanes can run p with opt and backend b: N <= 4, odeint or dop853, no custom
+/// motion signal, few enough breakpoints, a CPU with AVX2 and FMA.
+template <int N>
+bool narm_lanes_runnable(const NArmParams& p, const IntegratorOptions& opt, Backend b);
 
 /// The series `comanip tune --model narm` measures (docs/tune.md "N arms"), one CVODE run
 /// (the config's tolerances) of the N-arm model at its parameters, sampled at opt.dt_out.

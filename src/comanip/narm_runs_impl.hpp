@@ -3,12 +3,20 @@
 // translation unit by the generated narm_runs_N.cpp (src/comanip/narm_runs.cpp.in);
 // include this header nowhere else, or the integrators are compiled again there.
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <optional>
+#include <span>
+#include <vector>
 
+#include "comanip/integrate/batch_numerics.hpp"
 #include "comanip/integrate/integrate.hpp"
+#include "comanip/integrate/lane_outcome.hpp"
 #include "comanip/model/narm.hpp"
+#include "comanip/model/narm_lanes.hpp"
 #include "comanip/narm_runs.hpp"
 #include "comanip/run_model.hpp"
 
@@ -48,49 +56,146 @@ Simulation simulate_narm_n(const Config& c, const NArmParams& np) {
   return s;
 }
 
-/// One roa sample of the N-arm model (analysis/roa_narm.hpp says what the fates mean).
-template <int N>
-RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long index, double eps1,
-                  double eps2, double d_hat) {
-  using Model = NArmModel<N>;
+/// A roa sample's parameters: arm 1's eps_1(0) = eps1, arm 2's eps_2(0) = eps2, every arm's d_hat_i(0) = d_hat.
+inline NArmParams narm_sample_params(const NArmParams& p, double eps1, double eps2, double d_hat) {
   NArmParams q = p;
   q.arms[0].eps0 = eps1;
   q.arms[1].eps0 = eps2;
   for (auto& a : q.arms) a.d_hat0 = d_hat;
-  const Model m(q);
-  RoaRow row;
-  row.index = index;
-  row.eps1 = eps1;
-  row.eps2 = eps2;
-  row.d_hat = d_hat;
-  row.t_converge = std::numeric_limits<double>::quiet_NaN();
+  return q;
+}
+
+/// One roa sample's row from its trajectory's samples and end (analysis/roa_narm.hpp says what
+/// the fates mean), for the scalar run and the lanes alike.
+template <int N>
+struct NArmRowRecorder {
+  using Model = NArmModel<N>;
+  const Model* m;
+  const RoaSpec* spec;
+  RoaRow row{};
   double last_out = 0, peak_speed_sq = 0;
   bool inside = false;
-  auto observe = [&](double t, const typename Model::State& x) {
-    const auto s = m.snapshot(t, x);
+
+  NArmRowRecorder(const Model* model, const RoaSpec* sp) : m(model), spec(sp) {}
+
+  void begin(long index, double eps1, double eps2, double d_hat) {
+    row = RoaRow{};
+    row.index = index;
+    row.eps1 = eps1;
+    row.eps2 = eps2;
+    row.d_hat = d_hat;
+    row.t_converge = std::numeric_limits<double>::quiet_NaN();
+    last_out = peak_speed_sq = 0;
+    inside = false;
+  }
+
+  void observe(double t, const typename Model::State& x) {
+    const auto s = m->snapshot(t, x);
     inside = true;
     for (int i = 0; i < N; ++i) {
       row.peak_df = std::max(row.peak_df, std::hypot(s.df_axial[i], s.df_trans[i]));
       peak_speed_sq = std::max(peak_speed_sq, s.v_r[i].squaredNorm());
-      inside = inside && std::abs(s.eps_geometric[i]) <= spec.tol_eps &&
-               std::abs(1.0 / x[Model::delta_hat(i)] - m.d) <= spec.tol_d * m.d;
+      inside = inside && std::abs(s.eps_geometric[i]) <= spec->tol_eps &&
+               std::abs(1.0 / x[Model::delta_hat(i)] - m->d) <= spec->tol_d * m->d;
     }
     if (!inside) last_out = t;
-  };
-  const auto r = integrate(m, m.initial_state(), opt, spec.backend, observe);
-  row.peak_speed = std::sqrt(peak_speed_sq);
-  row.t_end = r.t_end;
-  switch (r.status) {
-    case Status::completed:
-      row.fate = inside ? Fate::converged : Fate::undecided;
-      if (inside) row.t_converge = last_out;
-      break;
-    case Status::singular_set: row.fate = Fate::singular; break;
-    case Status::domain_exit: row.fate = Fate::domain_exit; break;
-    default: row.fate = Fate::failure; break;
   }
-  if (row.fate != Fate::converged) row.reason = r.message;
-  return row;
+
+  void finish(Status status, double t_end, const std::string& message) {
+    row.peak_speed = std::sqrt(peak_speed_sq);
+    row.t_end = t_end;
+    switch (status) {
+      case Status::completed:
+        row.fate = inside ? Fate::converged : Fate::undecided;
+        if (inside) row.t_converge = last_out;
+        break;
+      case Status::singular_set: row.fate = Fate::singular; break;
+      case Status::domain_exit: row.fate = Fate::domain_exit; break;
+      default: row.fate = Fate::failure; break;
+    }
+    if (row.fate != Fate::converged) row.reason = message;
+  }
+};
+
+/// One roa sample of the N-arm model on the scalar integrators.
+template <int N>
+RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long index, double eps1,
+                  double eps2, double d_hat) {
+  using Model = NArmModel<N>;
+  const Model m(narm_sample_params(p, eps1, eps2, d_hat));
+  NArmRowRecorder<N> rec(&m, &spec);
+  rec.begin(index, eps1, eps2, d_hat);
+  auto observe = [&](double t, const typename Model::State& x) { rec.observe(t, x); };
+  const auto r = integrate(m, m.initial_state(), opt, spec.backend, observe);
+  rec.finish(r.status, r.t_end, r.message);
+  return rec.row;
+}
+
+/// The lanes' method part for model m (batch_numerics.hpp), or empty where they cannot run it:
+/// N beyond the kernels' (narm_lanes.hpp), a custom motion signal, cvode, too many breakpoints,
+/// no AVX2 and FMA.
+template <int N>
+std::optional<batch::Numerics> narm_lanes_numerics(const NArmModel<N>& m, const IntegratorOptions& opt, Backend b) {
+  if (N > batch::narm_lanes_max_arms) return std::nullopt;
+  if (m.p.motion.v_o.kind == Signal::Kind::custom || m.p.motion.phi_dot.kind == Signal::Kind::custom)
+    return std::nullopt;
+  const auto bp = m.breakpoints();
+  return batch::numerics(opt, b, std::span<const double>(bp.data(), bp.size()));
+}
+
+template <int N>
+bool narm_lanes_runnable(const NArmParams& p, const IntegratorOptions& opt, Backend b) {
+  return narm_lanes_numerics(NArmModel<N>(p), opt, b).has_value();
+}
+
+template <int N>
+bool classify_narm_lanes_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long first,
+                           const std::vector<std::array<double, 3>>& starts, std::vector<RoaRow>& rows, int threads) {
+  if constexpr (N > batch::narm_lanes_max_arms) {
+    return false;
+  } else {
+    using Model = NArmModel<N>;
+    const Model m(p);  // the samples differ from p in their initial values only
+    const auto num = narm_lanes_numerics(m, opt, spec.backend);
+    if (!num) return false;
+    const typename Model::State idle = m.initial_state();
+    struct Queue {
+      const Model* m;
+      const NArmParams* p;
+      long first, max_steps;
+      const std::vector<std::array<double, 3>>* starts;
+      std::vector<NArmRowRecorder<N>> recs;
+      std::atomic<long> next{0};
+    } q{&m, &p, first, opt.max_steps, &starts,
+        std::vector<NArmRowRecorder<N>>(starts.size(), NArmRowRecorder<N>(&m, &spec)), {}};
+    auto next = [](void* ctx, double* x0) -> long {
+      auto* q = static_cast<Queue*>(ctx);
+      const long k = q->next.fetch_add(1);
+      if (k >= static_cast<long>(q->starts->size())) return -1;
+      const auto& s = (*q->starts)[static_cast<std::size_t>(k)];
+      q->recs[static_cast<std::size_t>(k)].begin(q->first + k, s[0], s[1], s[2]);
+      const auto x = Model::initial_state(narm_sample_params(*q->p, s[0], s[1], s[2]));
+      std::copy(x.data(), x.data() + Model::dim, x0);
+      return k;
+    };
+    auto observe = [](void* ctx, long k, double t, const double* x, const double*) {
+      auto* q = static_cast<Queue*>(ctx);
+      q->recs[static_cast<std::size_t>(k)].observe(t, Eigen::Map<const typename Model::State>(x));
+    };
+    auto done = [](void* ctx, long k, const batch::NArmOutcome<N>& o) {
+      auto* q = static_cast<Queue*>(ctx);
+      const LaneEnd e = lane_end<Model>(o, q->max_steps);
+      q->recs[static_cast<std::size_t>(k)].finish(e.status, o.t_end, e.message);
+    };
+    const bool wide = batch::best_kernel() == batch::Kernel::avx512;
+#pragma omp parallel num_threads(std::max(1, threads))
+    {
+      if (wide) batch::avx512::integrate_narm(m, idle.data(), *num, &q, next, observe, done);
+      else batch::avx2::integrate_narm(m, idle.data(), *num, &q, next, observe, done);
+    }
+    for (std::size_t k = 0; k < starts.size(); ++k) rows[k] = q.recs[k].row;
+    return true;
+  }
 }
 
 /// The tuning measures' series (docs/tune.md "N arms"). The felt force error of arm i is its

@@ -22,7 +22,7 @@ TEST_F(Cli, NArmRoaSaysWhatItSweepsAndIsThreadIndependent) {
   EXPECT_EQ(slurp(dir / "A.csv.summary.md"), slurp(dir / "B.csv.summary.md"));
   for (const char* line : {"\n# roa.model: narm\n", "\n# roa.arms: 3\n", "\n# roa.axes: eps1_deg = arm 1's eps_1(0)",
                            "\n# certified.method: none: no proven invariant set for the N-arm model",
-                           "\n# certified.level: 0\n", "\n# roa.lanes: off (N arms run on the scalar integrators"})
+                           "\n# certified.level: 0\n", "\n# roa.lanes: off\n"})
     EXPECT_NE(csv.find(line), std::string::npos) << line;
   long rows = 0;
   for (std::size_t p = csv.find("\nindex,"); p != std::string::npos; p = csv.find('\n', p + 1)) ++rows;

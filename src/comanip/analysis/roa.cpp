@@ -15,6 +15,7 @@
 
 #include "comanip/model/reduced_lanes.hpp"
 #include "comanip/integrate/integrate.hpp"
+#include "comanip/integrate/lane_outcome.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
 #include "comanip/verify/prover.hpp"
@@ -359,23 +360,10 @@ struct RowRecorder {
     if (row.fate != Fate::converged && row.fate != Fate::certified) row.reason = message;
   }
 
-  /// The lanes' outcome as run() would have reported it (status, message; integrate.hpp, odeint.hpp).
+  /// The lanes' outcome as run() would have reported it (status, message; integrate/lane_outcome.hpp).
   void finish(const batch::Outcome& o, long max_steps) {
-    using message::at_time;
-    switch (o.end) {
-      case batch::End::completed: return finish(Status::completed, o.t_end, "");
-      case batch::End::event:
-      case batch::End::event_underflow: {
-        std::array<bool, RoaModel::n_events> fired{};
-        std::copy(o.fired, o.fired + RoaModel::n_events, fired.begin());
-        return finish(event_status<RoaModel>(fired), o.t_end, message::events(fired, RoaModel::event_names, o.t_end));
-      }
-      case batch::End::step_limit: return finish(Status::step_limit, o.t_end, at_time(message::step_limit(max_steps), o.t_end));
-      case batch::End::non_finite: return finish(Status::non_finite, o.t_end, at_time(message::non_finite, o.t_end));
-      case batch::End::underflow:
-        return finish(Status::solver_failure, o.t_end, at_time(message::step_underflow(o.dt), o.t_end));
-      case batch::End::initial_non_finite: return finish(Status::non_finite, o.t_end, message::initial_non_finite);
-    }
+    const LaneEnd e = lane_end<RoaModel>(o, max_steps);
+    finish(e.status, o.t_end, e.message);
   }
 };
 

@@ -1,6 +1,8 @@
 #pragma once
 // Region-of-attraction sweep of the N-arm model (model/narm.hpp, docs/narm.md) on the
-// scalar integrators (cvode, odeint, dop853; the SIMD lanes for N arms are issue 13).
+// scalar integrators (cvode, odeint, dop853) or, with spec.lanes and odeint or dop853 for
+// N <= 4 on a CPU with AVX2 and FMA, in the SIMD lanes (model/narm_lanes.hpp: the same
+// method, steps and events per trajectory, 4 or 8 trajectories per instruction).
 //
 // Swept coordinates: the estimate errors. Sample point (eps1, eps2, d_hat) of RoaSpec's
 // ranges sets arm 1's and arm 2's initial orientation errors eps_1(0), eps_2(0) and every
@@ -38,8 +40,10 @@ class NArmRoaSweep {
   int arms() const { return static_cast<int>(p_.arms.size()); }
   double d() const { return p_.d(); }
   /// Classifies samples [start, start + n) in parallel (OpenMP), returned in index order:
-  /// rows do not depend on the thread count.
+  /// rows do not depend on the thread count (nor, beyond rounding, on the lanes).
   std::vector<RoaRow> run_chunk(long start, long n) const;
+  /// True when the trajectories run in SIMD lanes (spec.lanes, odeint or dop853, N <= 4, a CPU and problem they can run).
+  bool lanes() const { return lanes_; }
   /// One sample, from its initial state (eps1, eps2 of arms 1, 2 [rad], d_hat of every arm [m]).
   RoaRow classify(long index, double eps1, double eps2, double d_hat) const;
 
@@ -48,6 +52,9 @@ class NArmRoaSweep {
   IntegratorOptions opt_;
   RoaSpec spec_;
   SamplePoints points_;
+  bool lanes_ = false;
+  bool runnable_in_lanes() const;
+  bool run_lanes(long start, long n, std::vector<RoaRow>& rows) const;
 };
 
 }  // namespace comanip

@@ -10,6 +10,7 @@
 //   splat, sel, vabs, vmin, vmax (one instruction each), vsqrt, vpow, is_finite, any
 //   vsincos       sin and cos of every lane (own polynomial; libmvec past 1e5)
 //   near_sincos   sin and cos of a + d from those of a (|d| <= 1/16), else vsincos
+//   signal_at     a motion signal per lane at its time
 //   Vec<n>        n registers: a state, a stage, a box's half-widths
 //   Ev<ne, na>    a model's ne event values at a point and na more values there
 #if !(defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__))
@@ -156,6 +157,22 @@ bool any(M m) {
     s = sel(far, sf, s);
     c = sel(far, cf, c);
   }
+}
+
+/// A motion signal (model/signal.hpp) per lane at its time t, from its fields (value,
+/// amplitude, omega, phase, t_step): a sinusoid value + amplitude sin(omega t + phase), a step
+/// value before t_step and value + amplitude from it, else the constant value. For every
+/// lanes model (model/reduced_lanes_kernel.hpp with batch::SignalSpec, model/narm_lanes_kernel.hpp
+/// with Signal itself); a custom signal (a function per lane) has no lanes form.
+template <class Spec>
+[[gnu::always_inline]] inline V signal_at(bool sinusoid, bool step, const Spec& s, V t) {
+  if (sinusoid) {
+    V sn, cs;
+    vsincos(s.omega * t + s.phase, sn, cs);
+    return s.value + s.amplitude * sn;
+  }
+  if (step) return sel(t < s.t_step, splat(s.value), splat(s.value + s.amplitude));
+  return splat(s.value);
 }
 
 /// n registers: a state, a stage, a box's half-widths (per lane and component).

@@ -18,20 +18,59 @@
 // Conventions (docs/paper-notes.md): f_i is the force the object exerts on sensor i;
 // a squeeze is f_i pointing out of the object; the object's balance is G f = w_ext
 // (the grasp forces g_i = -f_i on the object satisfy G g = -w_ext).
-// The right-hand side is a template over the number type T with no branch on the state.
+// The right-hand side and the events are templates over the number type T and the time type
+// Tm with no branch on the state (NumberOps<T>::select where the adaptive law's switch enters):
+// double for the integrators, a register of lanes for the SIMD lanes (model/narm_lanes_kernel.hpp),
+// where the motion signals and the law's switch are read per lane through motion_value() and
+// law_active() (overloaded there for the lanes' time; the double ones are below).
 #include <Eigen/Core>
 #include <Eigen/LU>  // inverse()
 #include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 #include "comanip/model/events.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/model/narm_params.hpp"
+#include "comanip/model/number.hpp"
 
 namespace comanip {
+
+/// The motion signal s at time t (found by argument-dependent lookup for other time types).
+inline double motion_value(const Signal& s, double t) { return s(t); }
+/// Whether the adaptive law runs at t (a bool here, a lane mask for the lanes' time).
+inline bool law_active(const NArmAdaptation& a, double t) { return a.active(t); }
+
+/// det A for a square A of any number type by Laplace expansion over the minors of the
+/// leading columns (no pivoting, no division: the same operations on every number type;
+/// M 2^(M-1) products, 80 for M = 5).
+template <class T, int M>
+T minor_expansion_det(const Eigen::Matrix<T, M, M>& A) {
+  static_assert(M >= 1 && M <= 12);
+  // d[S] = det of the rows in S (a bit set, |S| = k) and columns 0..k-1, by expansion along column k - 1
+  std::array<T, (1 << M)> d;
+  d[0] = T(1.0);
+  for (int k = 1; k <= M; ++k)
+    for (int S = 1; S < (1 << M); ++S) {
+      if (__builtin_popcount(static_cast<unsigned>(S)) != k) continue;
+      bool first = true;
+      int pos = 0;  // r's position among S's rows
+      for (int r = 0; r < M; ++r) {
+        if (!(S >> r & 1)) continue;
+        const T term = A(r, k - 1) * d[S & ~(1 << r)];
+        const bool minus = (pos + k - 1) & 1;
+        if (first) d[S] = minus ? T(-term) : term;
+        else if (minus) d[S] -= term;
+        else d[S] += term;
+        first = false;
+        ++pos;
+      }
+    }
+  return d[(1 << M) - 1];
+}
 
 /// Solves A x = b for symmetric A by LDL^T without pivoting (the same operations for
 /// every number type). min_pivot receives the smallest D_jj: A is positive definite
@@ -67,7 +106,7 @@ Eigen::Matrix<T, M, 1> ldlt_solve(const Eigen::Matrix<T, M, M>& A, Eigen::Matrix
 }
 
 /// Everything the N-arm model knows at one instant (vectors in {R}).
-template <class T, int N>
+template <class T, int N, class C = bool>
 struct NArmSnapshot {
   static constexpr int M = 2 * N - 3;
   std::array<Vec2<T>, N> a;        ///< grasp i relative to the object origin, R(phi_o) r_i [m]
@@ -89,7 +128,7 @@ struct NArmSnapshot {
   T internal_norm;                 ///< |Z^T f|, the internal force's norm [N]
   T min_pivot, det;                ///< of Z^T B Z [m/(N s)], [(m/(N s))^M]
   Eigen::Matrix<T, M, 1> lambda;   ///< internal-force coordinates [N]
-  bool adapting;
+  C adapting;                      ///< the adaptive law runs (a lane mask on the lanes)
 };
 
 /// An orthonormal basis of the null space of G (3 x n, rank 3): the last n - 3 columns
@@ -196,40 +235,52 @@ struct NArmModel {
   using FeltMatrix = Eigen::Matrix<double, M, Eigen::Dynamic, M == 1 ? Eigen::RowMajor : Eigen::ColMajor, M, 2 * N>;
   FeltMatrix felt_matrix(const State& x) const {
     FeltMatrix W(M, n_felt);
-    for (int c = 0; c < n_felt; ++c) {
-      const int i = felt_arm[c];
-      const double eps = x[phi_hat(i)] + p.arms[i].theta - x[phi_o];
-      W.col(c) = felt_sqrt_k[c] * (Z_obj.template block<2, M>(2 * i, 0).transpose() * (rotation(eps) * felt_dir[c]));
-    }
+    for (int c = 0; c < n_felt; ++c) W.col(c) = felt_column(x, c);
     return W;
+  }
+  /// Column c of W, sqrt(k_c) Z_i^T R_i u_c, for any number type.
+  template <class T>
+  Eigen::Matrix<T, M, 1> felt_column(const Eigen::Matrix<T, dim, 1>& x, int c) const {
+    const int i = felt_arm[c];
+    const T eps = x[phi_hat(i)] + p.arms[i].theta - x[phi_o];
+    return felt_sqrt_k[c] * (Z_obj.template block<2, M>(2 * i, 0).transpose().template cast<T>() *
+                             (rotation(eps) * felt_dir[c].template cast<T>()));
   }
 
   /// det W where W is square (internal_event_armed): det(Z^T B Z) = (det W)^2, a signed root of
   /// the paper's D / 2 generalised, zero exactly where Z^T B Z is singular. NaN where not armed.
-  double internal_minor(const State& x) const {
-    if (!internal_event_armed) return std::numeric_limits<double>::quiet_NaN();
-    const Eigen::Matrix<double, M, M> W = felt_matrix(x);
-    return W.determinant();
+  /// On doubles Eigen's determinant (closed forms to 4 x 4, else partial pivoting); on other
+  /// number types (the lanes) minor_expansion_det, which takes no pivot and so no branch.
+  template <class T>
+  T internal_minor(const Eigen::Matrix<T, dim, 1>& x) const {
+    if (!internal_event_armed) return T(std::numeric_limits<double>::quiet_NaN());
+    Eigen::Matrix<T, M, M> W;
+    for (int c = 0; c < M; ++c) W.col(c) = felt_column(x, c);
+    if constexpr (std::is_same_v<T, double>) return W.determinant();
+    else return minor_expansion_det<T, M>(W);
   }
 
   /// Object at the origin at angle phi_o0; arm i's estimate at phi_o0 + eps_i(0).
-  State initial_state() const {
+  State initial_state() const { return initial_state(p); }
+  /// The same for the initial values (phi_o0, eps_i(0), d_hat_i(0)) of q (q's grasps those of p).
+  static State initial_state(const NArmParams& q) {
     State x = State::Zero();
-    x[phi_o] = p.phi_o0;
+    x[phi_o] = q.phi_o0;
     for (int i = 0; i < N; ++i) {
-      x[phi_hat(i)] = p.phi_o0 + p.arms[i].eps0 - p.arms[i].theta;
-      x[delta_hat(i)] = 1.0 / p.arms[i].d_hat0;
+      x[phi_hat(i)] = q.phi_o0 + q.arms[i].eps0 - q.arms[i].theta;
+      x[delta_hat(i)] = 1.0 / q.arms[i].d_hat0;
     }
     return x;
   }
 
-  template <class T>
-  NArmSnapshot<T, N> snapshot(double t, const Eigen::Matrix<T, dim, 1>& x) const {
+  /// The snapshot at (t, x); t a double or the lanes' time (its motion and switch per lane).
+  template <class T, class Tm = double>
+  auto snapshot(const Tm& t, const Eigen::Matrix<T, dim, 1>& x) const {
     using std::atan2;
     using Mat2 = Eigen::Matrix<T, 2, 2>;
-    NArmSnapshot<T, N> s;
+    NArmSnapshot<T, N, decltype(law_active(p.adapt, t))> s;
     const Mat2 R = rotation(x[phi_o]);
-    const double u = p.motion.v_o(t), w = p.motion.phi_dot(t);
+    const auto u = motion_value(p.motion.v_o, t), w = motion_value(p.motion.phi_dot, t);
     const Vec2<T> F_ext = Vec2<double>(p.load.force[0], p.load.force[1]).template cast<T>();
     const Vec2<double> r_load(p.load.point[0], p.load.point[1]);
     std::array<Mat2, N> Rh;
@@ -293,30 +344,33 @@ struct NArmModel {
     s.V = R * xi_o.template head<2>();
     s.omega = xi_o[2];
     s.psi = s.omega * d;  // (33): psi = d phi_dot_o
-    s.adapting = p.adapt.active(t);
+    s.adapting = law_active(p.adapt, t);
     return s;
   }
 
-  template <class T>
-  void rhs(double t, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
-    const auto s = snapshot(t, x);
+  template <class T, class Tm = double>
+  void rhs(const Tm& t, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
+    rhs_from(snapshot(t, x), t, x, dx);
+  }
+
+  /// The right-hand side at (t, x) from its snapshot s there.
+  template <class T, class Tm, class Snapshot>
+  void rhs_from(const Snapshot& s, const Tm& t, const Eigen::Matrix<T, dim, 1>& x, Eigen::Matrix<T, dim, 1>& dx) const {
+    using Ops = NumberOps<T>;
     dx[pox] = s.V.x();
     dx[poy] = s.V.y();
     dx[phi_o] = s.omega;
-    if (s.adapting) {  // (37) generalised
-      T sum_eps = s.eps[0];
-      for (int i = 1; i < N; ++i) sum_eps += s.eps[i];
-      for (int i = 0; i < N; ++i) {
-        dx[phi_hat(i)] = x[delta_hat(i)] * s.psi - p.arms[i].k_eps * s.eps[i];
-        const T drive = p.adapt.law == NArmAdaptation::Law::shared ? sum_eps : s.eps[i];
-        dx[delta_hat(i)] = -p.adapt.k_delta * drive * s.psi;
-      }
-    } else {  // (18)
-      const double w = p.motion.phi_dot(t);
-      for (int i = 0; i < N; ++i) {
-        dx[phi_hat(i)] = T(w);
-        dx[delta_hat(i)] = T(0);
-      }
+    T sum_eps = s.eps[0];
+    for (int i = 1; i < N; ++i) sum_eps += s.eps[i];
+    const auto w = motion_value(p.motion.phi_dot, t);
+    for (int i = 0; i < N; ++i) {
+      // (37) generalised while the law runs, else (18)
+      dx[phi_hat(i)] = Ops::select(
+          s.adapting, [&]() -> T { return x[delta_hat(i)] * s.psi - p.arms[i].k_eps * s.eps[i]; },
+          [&]() -> T { return T(w); });
+      const T drive = p.adapt.law == NArmAdaptation::Law::shared ? sum_eps : s.eps[i];
+      dx[delta_hat(i)] = Ops::select(
+          s.adapting, [&]() -> T { return -p.adapt.k_delta * drive * s.psi; }, [&]() -> T { return T(0.0); });
     }
   }
 
@@ -348,17 +402,30 @@ struct NArmModel {
     return v;
   }
 
-  void events(double t, const State& x, std::array<double, n_events>& g) const {
-    const auto s = snapshot(t, x);
-    const bool sensing = s.adapting && p.sensing == NArmSensing::force;
+  template <class T, class Tm>
+  void events(const Tm& t, const Eigen::Matrix<T, dim, 1>& x, std::array<T, n_events>& g) const {
+    events_from(snapshot(t, x), x, g);
+  }
+
+  /// The events at (t, x) from the snapshot s there.
+  template <class T, class Snapshot>
+  void events_from(const Snapshot& s, const Eigen::Matrix<T, dim, 1>& x, std::array<T, n_events>& g) const {
+    using std::cos;
+    const bool force = p.sensing == NArmSensing::force;
     for (int i = 0; i < N; ++i) {
-      g[i] = std::cos(s.eps_geometric[i]);
+      g[i] = cos(s.eps_geometric[i]);
       g[N + i] = x[delta_hat(i)];
-      g[2 * N + i] = sensing ? s.f[i].dot(wants_force[i] ? Vec2<double>(rotation(x[phi_hat(i)] + p.arms[i].theta) * s.h_hat[i])
-                                                          : s.axis_hat[i])
-                             : 1.0;
+      g[2 * N + i] = force ? NumberOps<T>::select(
+                                 s.adapting,
+                                 [&]() -> T {
+                                   return s.f[i].dot(wants_force[i] ? Vec2<T>(rotation(T(x[phi_hat(i)] + p.arms[i].theta)) *
+                                                                              s.h_hat[i])
+                                                                    : s.axis_hat[i]);
+                                 },
+                                 [&]() -> T { return T(1.0); })
+                           : T(1.0);
     }
-    g[internal_event] = internal_event_armed ? internal_minor(x) : 1.0;
+    g[internal_event] = internal_event_armed ? internal_minor(x) : T(1.0);
   }
 
   /// A delta_hat or an axial force at zero, Z^T B Z singular (det W = 0), or every |eps_i| = pi/2

@@ -67,18 +67,8 @@ struct NumberOps<batch::COMANIP_LANE_NS::IVT<R>> {
 namespace comanip::batch::COMANIP_LANE_NS {
 namespace {
 
-/// A motion signal (model/signal.hpp) per lane at its time t.
-[[gnu::always_inline]] inline V signal(const SignalSpec& s, V t) {
-  switch (s.kind) {
-    case 1: {
-      V sn, cs;
-      vsincos(s.omega * t + s.phase, sn, cs);
-      return s.value + s.amplitude * sn;
-    }
-    case 2: return sel(t < s.t_step, splat(s.value), splat(s.value + s.amplitude));
-    default: return splat(s.value);
-  }
-}
+/// A motion signal (model/signal.hpp) per lane at its time t (lane_simd.hpp's signal_at).
+[[gnu::always_inline]] inline V signal(const SignalSpec& s, V t) { return signal_at(s.kind == 1, s.kind == 2, s, t); }
 
 /// The reduced closed loop (17), (33)-(39) with RoaModel's events on lanes.
 struct ReducedLanes {

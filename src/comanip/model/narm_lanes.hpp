@@ -1,0 +1,50 @@
+#pragma once
+// The N-arm model (model/narm.hpp) in the SIMD lanes of integrate/batch.hpp, with its
+// own events (cos eps_i, delta_hat_i, the axial forces while sensing, det W): the
+// model's one definition of snapshot(), rhs_from() and events_from() instantiated on
+// the lanes' number type (model/narm_lanes_kernel.hpp, compiled by narm_lanes_avx2.cpp
+// and narm_lanes_avx512.cpp), run by integrate/lane_runner.hpp's Runner for N = 2, 3, 4.
+// Per lane the algorithm of the scalar odeint or dop853 run (the same steps, evaluations,
+// output times and events); no event screen (every step scans its interior points).
+// The only arithmetic differences from the scalar run are the lanes' sin and cos (within
+// 1.1e-16 of libm), libmvec's pow in the step-size rule, FMA contraction, and det W by
+// minor expansion instead of Eigen's determinant (narm.hpp, internal_minor()).
+// This header is included by those kernels: declarations only (integrate/batch.hpp).
+#include "comanip/integrate/batch.hpp"
+
+namespace comanip {
+template <int N>
+struct NArmModel;
+
+namespace batch {
+
+/// The N-arm lanes hold N = 2 .. narm_lanes_max_arms (their kernels are compiled for each).
+inline constexpr int narm_lanes_max_arms = 4;
+
+/// State 3 + 2N, events 3N + 1 (NArmModel's order).
+template <int N>
+using NArmOutcome = LaneOutcome<3 + 2 * N, 3 * N + 1>;
+template <int N>
+using NArmDone = void (*)(void* ctx, long i, const NArmOutcome<N>& o);
+// Observe's aux: none (the observer takes what it needs from the state).
+
+// Integrates every start next() gives with model m (built by the caller: its constructor is
+// plain code) until next() returns -1 and every lane has ended; idle: a finite state
+// for idle lanes (e.g. m.initial_state()). As batch::integrate (model/reduced_lanes.hpp).
+#define COMANIP_NARM_LANES_API(n)                                                                     \
+  void integrate_narm(const NArmModel<n>& m, const double* idle, const Numerics& num, void* ctx, Next next, \
+                      Observe observe, NArmDone<n> done);
+namespace avx2 {
+COMANIP_NARM_LANES_API(2)
+COMANIP_NARM_LANES_API(3)
+COMANIP_NARM_LANES_API(4)
+}  // namespace avx2
+namespace avx512 {
+COMANIP_NARM_LANES_API(2)
+COMANIP_NARM_LANES_API(3)
+COMANIP_NARM_LANES_API(4)
+}  // namespace avx512
+#undef COMANIP_NARM_LANES_API
+
+}  // namespace batch
+}  // namespace comanip
