@@ -362,7 +362,7 @@ std::function<int()> add_roa(CLI::App& app) {
   auto o = std::make_shared<RoaOptions>();
   o->config.add_to(*sub, "fig8");
   sub->add_option("--model", o->model,
-                  "reduced | narm (default: the scenario's). narm: the N-arm model on the scalar integrators; the axes "
+                  "reduced | narm (default: the scenario's). narm: the N-arm model (in the SIMD lanes for N <= 4 with odeint or dop853); the axes "
                   "are the estimate errors eps_1(0), eps_2(0) of arms 1, 2 and every arm's d_hat(0), arms 3..N keep "
                   "their eps_i(0); no certified set (docs/narm.md)");
   sub->add_option("--sampler", o->sampler, "grid | sobol | lhs")->capture_default_str();

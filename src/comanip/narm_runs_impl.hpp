@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <vector>
 
 #include "comanip/integrate/batch_numerics.hpp"
@@ -188,11 +189,13 @@ bool classify_narm_lanes_n(const NArmParams& p, const IntegratorOptions& opt, co
       q->recs[static_cast<std::size_t>(k)].finish(e.status, o.t_end, e.message);
     };
     const bool wide = batch::best_kernel() == batch::Kernel::avx512;
-#pragma omp parallel num_threads(std::max(1, threads))
-    {
-      if (wide) batch::avx512::integrate_narm(m, idle.data(), *num, &q, next, observe, done);
-      else batch::avx2::integrate_narm(m, idle.data(), *num, &q, next, observe, done);
-    }
+    const unsigned long layout = COMANIP_NARM_LAYOUT(m);
+    bool ran = true;
+#pragma omp parallel num_threads(std::max(1, threads)) reduction(&& : ran)
+    ran = wide ? batch::avx512::integrate_narm(m, layout, idle.data(), *num, &q, next, observe, done)
+               : batch::avx2::integrate_narm(m, layout, idle.data(), *num, &q, next, observe, done);
+    if (!ran)
+      throw std::logic_error("the N-arm lanes lay out NArmModel unlike this build (Eigen's alignment; model/narm_lanes.hpp)");
     for (std::size_t k = 0; k < starts.size(); ++k) rows[k] = q.recs[k].row;
     return true;
   }

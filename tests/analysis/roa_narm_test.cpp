@@ -3,11 +3,14 @@
 // rows do not depend on the thread count, and bad ranges name the field.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <numbers>
 #include <omp.h>
 
 #include "comanip/analysis/roa_narm.hpp"
+#include "comanip/integrate/batch.hpp"
 #include "comanip/io/scenarios.hpp"
 #include "comanip/simulate.hpp"
 
@@ -100,6 +103,61 @@ TEST(NArmRoa, RowsDoNotDependOnTheThreadCount) {
     EXPECT_EQ(a[i].peak_df, b[i].peak_df);
     EXPECT_EQ(a[i].peak_speed, b[i].peak_speed);
   }
+}
+
+// The SIMD lanes (model/narm_lanes.hpp) give the rows the scalar integrator gives: the same
+// fates, convergence times (output times: exact), end times (exact at the horizon; events
+// within 1e-9 s), and peaks within 1e-9 relative (the same samples of trajectories that
+// differ by rounding), for both explicit methods and N = 3, 4.
+void expect_lanes_rows_are_scalar_rows(const char* name, Backend b) {
+  Config c = scenario(name);
+  c.integrator.horizon = 30.0;
+  RoaSpec spec = small_spec();
+  spec.n = 24;
+  spec.backend = b;
+  spec.lanes = false;
+  const NArmRoaSweep scalar(narm_params(c), c.integrator, spec);
+  spec.lanes = true;
+  const NArmRoaSweep lanes(narm_params(c), c.integrator, spec);
+  EXPECT_FALSE(scalar.lanes());
+  if (!batch::available()) {
+    EXPECT_FALSE(lanes.lanes());
+    GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  }
+  ASSERT_TRUE(lanes.lanes());
+  const auto a = scalar.run_chunk(0, scalar.size()), l = lanes.run_chunk(0, lanes.size());
+  ASSERT_EQ(a.size(), l.size());
+  int converged = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string where = std::string(name) + " " + to_string(b) + " row " + std::to_string(i);
+    EXPECT_EQ(l[i].index, a[i].index) << where;
+    EXPECT_EQ(l[i].eps1, a[i].eps1) << where;
+    EXPECT_EQ(l[i].d_hat, a[i].d_hat) << where;
+    EXPECT_EQ(l[i].fate, a[i].fate) << where << ": " << a[i].reason << " / " << l[i].reason;
+    if (a[i].fate == Fate::converged) {
+      EXPECT_EQ(l[i].t_converge, a[i].t_converge) << where;
+      ++converged;
+    }
+    if (a[i].fate == Fate::converged || a[i].fate == Fate::undecided) EXPECT_EQ(l[i].t_end, a[i].t_end) << where;
+    else EXPECT_NEAR(l[i].t_end, a[i].t_end, 1e-9) << where;
+    EXPECT_NEAR(l[i].peak_df, a[i].peak_df, 1e-9 * std::max(1.0, a[i].peak_df)) << where;
+    EXPECT_NEAR(l[i].peak_speed, a[i].peak_speed, 1e-9 * std::max(1.0, a[i].peak_speed)) << where;
+  }
+  EXPECT_GT(converged, 0) << name;  // not vacuous
+}
+
+TEST(NArmRoa, LanesGiveTheScalarRows) {
+  for (Backend b : {Backend::dop853, Backend::odeint}) {
+    expect_lanes_rows_are_scalar_rows("narm-triangle", b);
+    expect_lanes_rows_are_scalar_rows("narm-square", b);
+  }
+}
+
+TEST(NArmRoa, CvodeStaysOffTheLanes) {
+  Config c = scenario("narm-triangle");
+  RoaSpec spec = small_spec();
+  spec.backend = Backend::cvode;
+  EXPECT_FALSE(NArmRoaSweep(narm_params(c), c.integrator, spec).lanes());
 }
 
 TEST(NArmRoa, BadRangesNameTheField) {

@@ -28,12 +28,28 @@ template <int N>
 using NArmDone = void (*)(void* ctx, long i, const NArmOutcome<N>& o);
 // Observe's aux: none (the observer takes what it needs from the state).
 
+/// NArmModel<N>'s layout as one number: its size and where its Eigen members begin. The kernels
+/// read the model the caller built, so both must lay it out alike: Eigen aligns fixed-size
+/// members to its largest packet, 16 bytes for plain x86-64 but 32 or 64 with AVX, which the
+/// kernels therefore compile with EIGEN_MAX_STATIC_ALIGN_BYTES=16 (narm_lanes_kernel.hpp).
+#define COMANIP_NARM_LAYOUT(m)                                                                     \
+  (sizeof(m) + 65536 * static_cast<unsigned long>(reinterpret_cast<const char*>(&(m).Z_obj) -      \
+                                                  reinterpret_cast<const char*>(&(m))) +           \
+   (65536UL << 16) * static_cast<unsigned long>(reinterpret_cast<const char*>(&(m).felt_arm) -     \
+                                                reinterpret_cast<const char*>(&(m))))
+
 // Integrates every start next() gives with model m (built by the caller: its constructor is
 // plain code) until next() returns -1 and every lane has ended; idle: a finite state
 // for idle lanes (e.g. m.initial_state()). As batch::integrate (model/reduced_lanes.hpp).
+// layout: COMANIP_NARM_LAYOUT(m) as the caller computes it; returns false, running nothing,
+// where it is not the kernel's (then the caller's Eigen alignment differs from the kernel's).
+// eval_narm: the lanes' right-hand side and events at points (t[l], x[l dim ..]), l < W (the
+// kernel's width: 4 or 8; for their test), into dx[l dim ..] and g[l (3N + 1) ..].
 #define COMANIP_NARM_LANES_API(n)                                                                     \
-  void integrate_narm(const NArmModel<n>& m, const double* idle, const Numerics& num, void* ctx, Next next, \
-                      Observe observe, NArmDone<n> done);
+  bool integrate_narm(const NArmModel<n>& m, unsigned long layout, const double* idle, const Numerics& num,   \
+                      void* ctx, Next next, Observe observe, NArmDone<n> done);                             \
+  bool eval_narm(const NArmModel<n>& m, unsigned long layout, const double* t, const double* x, double* dx,   \
+                 double* g);
 namespace avx2 {
 COMANIP_NARM_LANES_API(2)
 COMANIP_NARM_LANES_API(3)

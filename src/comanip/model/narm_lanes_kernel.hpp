@@ -12,6 +12,13 @@
 // has internal linkage: nothing is shared with code for another instruction set
 // (integrate/batch.hpp; the test Lanes.IsaObjectsShareNoFunction checks the objects).
 // NArmModel<N> itself is built by the caller (its constructor is plain code).
+// The caller's NArmModel<N> is laid out by plain x86-64 code, where Eigen aligns fixed-size
+// members to 16 bytes; with AVX it would align them to 32 or 64 and read the caller's model at
+// the wrong offsets. The entry points check the layout (COMANIP_NARM_LAYOUT, narm_lanes.hpp).
+#ifdef EIGEN_WORLD_VERSION
+#error "model/narm_lanes_kernel.hpp must come before any Eigen header (EIGEN_MAX_STATIC_ALIGN_BYTES)"
+#endif
+#define EIGEN_MAX_STATIC_ALIGN_BYTES 16
 #include "comanip/model/narm_lanes.hpp"
 
 #if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
@@ -163,19 +170,58 @@ void run(const NArmModel<n>& m, const double* idle, const Numerics& num, void* c
   Runner<NArmLanes<n>>(num, NArmLanes<n>{&m, idle}, ctx, next, observe, done).run();
 }
 
+template <int n>
+void eval_at(const NArmModel<n>& m, const double* t, const double* x, double* dx, double* g) {
+  using Lanes = NArmLanes<n>;
+  V tv;
+  typename Lanes::S xv, dv;
+  typename Lanes::G gv;
+  for (int l = 0; l < W; ++l) {
+    tv[l] = t[l];
+    for (int i = 0; i < Lanes::N; ++i) xv.v[i][l] = x[Lanes::N * l + i];
+  }
+  Lanes{&m, nullptr}.eval(tv, xv, dv, &gv);
+  for (int l = 0; l < W; ++l) {
+    for (int i = 0; i < Lanes::N; ++i) dx[Lanes::N * l + i] = dv.v[i][l];
+    for (int i = 0; i < Lanes::NE; ++i) g[Lanes::NE * l + i] = gv.v[i][l];
+  }
+}
+
 }  // namespace
 
-void integrate_narm(const NArmModel<2>& m, const double* idle, const Numerics& num, void* ctx, Next next,
-                    Observe observe, NArmDone<2> done) {
+bool eval_narm(const NArmModel<2>& m, unsigned long layout, const double* t, const double* x, double* dx, double* g) {
+  if (layout != COMANIP_NARM_LAYOUT(m)) return false;
+  eval_at<2>(m, t, x, dx, g);
+  return true;
+}
+bool eval_narm(const NArmModel<3>& m, unsigned long layout, const double* t, const double* x, double* dx, double* g) {
+  if (layout != COMANIP_NARM_LAYOUT(m)) return false;
+  eval_at<3>(m, t, x, dx, g);
+  return true;
+}
+bool eval_narm(const NArmModel<4>& m, unsigned long layout, const double* t, const double* x, double* dx, double* g) {
+  if (layout != COMANIP_NARM_LAYOUT(m)) return false;
+  eval_at<4>(m, t, x, dx, g);
+  return true;
+}
+
+bool integrate_narm(const NArmModel<2>& m, unsigned long layout, const double* idle, const Numerics& num, void* ctx,
+                    Next next, Observe observe, NArmDone<2> done) {
+  if (layout != COMANIP_NARM_LAYOUT(m)) return false;
   run<2>(m, idle, num, ctx, next, observe, done);
+  return true;
 }
-void integrate_narm(const NArmModel<3>& m, const double* idle, const Numerics& num, void* ctx, Next next,
-                    Observe observe, NArmDone<3> done) {
+bool integrate_narm(const NArmModel<3>& m, unsigned long layout, const double* idle, const Numerics& num, void* ctx,
+                    Next next, Observe observe, NArmDone<3> done) {
+  if (layout != COMANIP_NARM_LAYOUT(m)) return false;
   run<3>(m, idle, num, ctx, next, observe, done);
+  return true;
 }
-void integrate_narm(const NArmModel<4>& m, const double* idle, const Numerics& num, void* ctx, Next next,
-                    Observe observe, NArmDone<4> done) {
+bool integrate_narm(const NArmModel<4>& m, unsigned long layout, const double* idle, const Numerics& num, void* ctx,
+                    Next next, Observe observe, NArmDone<4> done) {
+  if (layout != COMANIP_NARM_LAYOUT(m)) return false;
   run<4>(m, idle, num, ctx, next, observe, done);
+  return true;
 }
 
 }  // namespace comanip::batch::COMANIP_LANE_NS
@@ -183,9 +229,21 @@ void integrate_narm(const NArmModel<4>& m, const double* idle, const Numerics& n
 #else
 
 namespace comanip::batch::COMANIP_LANE_NS {
-void integrate_narm(const NArmModel<2>&, const double*, const Numerics&, void*, Next, Observe, NArmDone<2>) {}
-void integrate_narm(const NArmModel<3>&, const double*, const Numerics&, void*, Next, Observe, NArmDone<3>) {}
-void integrate_narm(const NArmModel<4>&, const double*, const Numerics&, void*, Next, Observe, NArmDone<4>) {}
+bool eval_narm(const NArmModel<2>&, unsigned long, const double*, const double*, double*, double*) { return false; }
+bool eval_narm(const NArmModel<3>&, unsigned long, const double*, const double*, double*, double*) { return false; }
+bool eval_narm(const NArmModel<4>&, unsigned long, const double*, const double*, double*, double*) { return false; }
+bool integrate_narm(const NArmModel<2>&, unsigned long, const double*, const Numerics&, void*, Next, Observe,
+                    NArmDone<2>) {
+  return false;
+}
+bool integrate_narm(const NArmModel<3>&, unsigned long, const double*, const Numerics&, void*, Next, Observe,
+                    NArmDone<3>) {
+  return false;
+}
+bool integrate_narm(const NArmModel<4>&, unsigned long, const double*, const Numerics&, void*, Next, Observe,
+                    NArmDone<4>) {
+  return false;
+}
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #endif
