@@ -307,12 +307,14 @@ class Runner {
       interpolate(tk, x);
       for (int i = 0; i < N; ++i) x.v[i] = sel(mask(tk >= L_.t_new), L_.x.v[i], sel(mask(tk <= L_.t_old), L_.x_old.v[i], x.v[i]));
       G g;
-      m_.eval(tk, x, unused, &g);  // at t itself, as the observer's own model would (a step's value at its time)
+      // the model's values at t itself, as the observer's own model would (a step's value at
+      // its time); a model without Observe values (n_aux = 0) needs no evaluation here
+      if constexpr (Model::n_aux > 0) m_.eval(tk, x, unused, &g);
       for (int l = 0; l < W; ++l) {
         if (!m[l]) continue;
         double xl[N], aux[Model::n_aux > 0 ? Model::n_aux : 1] = {};
         for (int i = 0; i < N; ++i) xl[i] = x.v[i][l];
-        m_.aux(g, l, aux);
+        if constexpr (Model::n_aux > 0) m_.aux(g, l, aux);
         observe_(ctx_, L_.index[l], tk[l], xl, aux);
         if (L_.out_k[l] > n_out_) L_.final_emitted[l] = true;
         ++L_.out_k[l];
@@ -326,9 +328,11 @@ class Runner {
     S xs, unused;
     for (int k = 0; k < N; ++k) xs.v[k] = splat(x[k]);
     G g;
-    m_.eval(splat(t), xs, unused, &g);
     double aux[Model::n_aux > 0 ? Model::n_aux : 1] = {};
-    m_.aux(g, 0, aux);
+    if constexpr (Model::n_aux > 0) {
+      m_.eval(splat(t), xs, unused, &g);
+      m_.aux(g, 0, aux);
+    }
     observe_(ctx_, i, t, x, aux);
   }
 

@@ -333,11 +333,15 @@ struct NArmModel {
       // (44) generalised: the angle from the force's line to the line of the force the arm
       // wants (its axis if it wants none), atan(c / d) written as atan2(c d, d^2) (no
       // branch on the sign of d).
-      const Vec2<T> ref = wants_force[i] ? Vec2<T>(Rh[i] * s.h_hat[i]) : s.axis_hat[i];
-      const T c = s.f[i].x() * ref.y() - s.f[i].y() * ref.x();
-      const T dd = s.f[i].dot(ref);
-      const T sensed = atan2(c * dd, dd * dd);
-      s.eps[i] = p.sensing == NArmSensing::exact ? s.eps_geometric[i] : sensed;
+      // (A branch on a parameter, not on the state: an arm that knows eps_i skips the atan2.)
+      if (p.sensing == NArmSensing::exact) {
+        s.eps[i] = s.eps_geometric[i];
+      } else {
+        const Vec2<T> ref = wants_force[i] ? Vec2<T>(Rh[i] * s.h_hat[i]) : s.axis_hat[i];
+        const T c = s.f[i].x() * ref.y() - s.f[i].y() * ref.x();
+        const T dd = s.f[i].dot(ref);
+        s.eps[i] = atan2(c * dd, dd * dd);
+      }
     }
     // Twist from the realised velocities: xi = (G G^T)^-1 G v_r (exact when v_r is rigid).
     const Eigen::Matrix<T, 3, 1> xi_o = G_pinv_obj.transpose().template cast<T>() * vr_o;
