@@ -35,3 +35,9 @@ target_precompile_headers(comanip PRIVATE <Eigen/Core> <fmt/format.h>
 set_source_files_properties(comanip/model/reduced_lanes_avx2.cpp comanip/model/reduced_lanes_avx512.cpp
                             comanip/model/narm_lanes_avx2.cpp comanip/model/narm_lanes_avx512.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# The N-arm kernels call Eigen's inline functions on doubles, which clang at -O1 (the asan
+# preset) leaves out of line as weak symbols: stubs there (model/narm_lanes_kernel.hpp).
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set_property(SOURCE comanip/model/narm_lanes_avx2.cpp comanip/model/narm_lanes_avx512.cpp APPEND PROPERTY
+               COMPILE_DEFINITIONS COMANIP_NARM_LANES_OFF)
+endif()

@@ -133,11 +133,11 @@ RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const 
 }
 
 /// The lanes' method part for model m (batch_numerics.hpp), or empty where they cannot run it:
-/// N beyond the kernels' (narm_lanes.hpp), a custom motion signal, cvode, too many breakpoints,
-/// no AVX2 and FMA.
+/// N beyond the kernels' (narm_lanes.hpp), kernels not built (sanitizer builds), a custom motion
+/// signal, cvode, too many breakpoints, no AVX2 and FMA.
 template <int N>
 std::optional<batch::Numerics> narm_lanes_numerics(const NArmModel<N>& m, const IntegratorOptions& opt, Backend b) {
-  if (N > batch::narm_lanes_max_arms) return std::nullopt;
+  if (N > batch::narm_lanes_max_arms || !batch::avx2::narm_lanes_built()) return std::nullopt;
   if (m.p.motion.v_o.kind == Signal::Kind::custom || m.p.motion.phi_dot.kind == Signal::Kind::custom)
     return std::nullopt;
   const auto bp = m.breakpoints();

@@ -11,6 +11,7 @@
 
 #include "comanip/analysis/roa_narm.hpp"
 #include "comanip/integrate/batch.hpp"
+#include "comanip/model/narm_lanes.hpp"
 #include "comanip/io/scenarios.hpp"
 #include "comanip/simulate.hpp"
 
@@ -120,9 +121,9 @@ void expect_lanes_rows_are_scalar_rows(const char* name, Backend b) {
   spec.lanes = true;
   const NArmRoaSweep lanes(narm_params(c), c.integrator, spec);
   EXPECT_FALSE(scalar.lanes());
-  if (!batch::available()) {
+  if (!batch::available() || !batch::avx2::narm_lanes_built()) {
     EXPECT_FALSE(lanes.lanes());
-    GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+    GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built (sanitizer builds)";
   }
   ASSERT_TRUE(lanes.lanes());
   const auto a = scalar.run_chunk(0, scalar.size()), l = lanes.run_chunk(0, lanes.size());

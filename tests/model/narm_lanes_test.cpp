@@ -35,8 +35,10 @@ namespace {
 constexpr double eps = std::numeric_limits<double>::epsilon();
 constexpr double deg = std::numbers::pi / 180;
 
+/// The kernels this CPU runs (none where the N-arm kernels are not built: sanitizer builds).
 std::vector<batch::Kernel> kernels() {
   std::vector<batch::Kernel> k;
+  if (!batch::avx2::narm_lanes_built()) return k;
   if (batch::best_kernel() == batch::Kernel::avx512) k.push_back(batch::Kernel::avx512);
   if (batch::available()) k.push_back(batch::Kernel::avx2);
   return k;
@@ -138,7 +140,7 @@ void expect_lane_eval_is_the_model(const std::string& scenario_name) {
 }
 
 TEST(NArmLanesEval, RightHandSideAndEventsAreTheModels) {
-  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   expect_lane_eval_is_the_model<2>("narm-fig8");
   expect_lane_eval_is_the_model<3>("narm-triangle");
   expect_lane_eval_is_the_model<3>("narm-load");
@@ -250,7 +252,7 @@ constexpr Backend kLaneMethods[] = {Backend::odeint, Backend::dop853};
 class NArmLanes : public ::testing::TestWithParam<Backend> {};
 
 TEST_P(NArmLanes, TwoArmsAreTheScalarRuns) {
-  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<2>("narm-fig8", GetParam(), 20.0, 1);
   std::printf("[ measured ] %s N = 2: %d runs (%d completed, %d events, %d one step off at a blow-up), worst state "
               "difference %.3g of the rounding bound without growth\n",
@@ -258,7 +260,7 @@ TEST_P(NArmLanes, TwoArmsAreTheScalarRuns) {
 }
 
 TEST_P(NArmLanes, ThreeArmsAreTheScalarRuns) {
-  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<3>("narm-triangle", GetParam(), 20.0, 1);
   std::printf("[ measured ] %s N = 3: %d runs (%d completed, %d events, %d one step off), worst %.3g\n",
               to_string(GetParam()), t.runs,
@@ -268,7 +270,7 @@ TEST_P(NArmLanes, ThreeArmsAreTheScalarRuns) {
 
 // A load compensated through each arm's estimate (the snapshot's load terms) and force sensing.
 TEST_P(NArmLanes, ThreeArmsWithALoadAreTheScalarRuns) {
-  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<3>("narm-load", GetParam(), 20.0, 1);
   std::printf("[ measured ] %s N = 3 with load: %d runs (%d completed, %d events, %d one step off), worst %.3g\n",
               to_string(GetParam()),
@@ -276,7 +278,7 @@ TEST_P(NArmLanes, ThreeArmsWithALoadAreTheScalarRuns) {
 }
 
 TEST_P(NArmLanes, FourArmsAreTheScalarRuns) {
-  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<4>("narm-square", GetParam(), 20.0, 1);
   std::printf("[ measured ] %s N = 4: %d runs (%d completed, %d events, %d one step off), worst %.3g\n",
               to_string(GetParam()), t.runs,

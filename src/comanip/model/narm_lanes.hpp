@@ -50,12 +50,15 @@ using NArmDone = void (*)(void* ctx, long i, const NArmOutcome<N>& o);
                       void* ctx, Next next, Observe observe, NArmDone<n> done);                             \
   bool eval_narm(const NArmModel<n>& m, unsigned long layout, const double* t, const double* x, double* dx,   \
                  double* g);
+/// narm_lanes_built(): whether this ISA's N-arm kernel is compiled in (not in sanitizer builds).
 namespace avx2 {
+bool narm_lanes_built();
 COMANIP_NARM_LANES_API(2)
 COMANIP_NARM_LANES_API(3)
 COMANIP_NARM_LANES_API(4)
 }  // namespace avx2
 namespace avx512 {
+bool narm_lanes_built();
 COMANIP_NARM_LANES_API(2)
 COMANIP_NARM_LANES_API(3)
 COMANIP_NARM_LANES_API(4)

@@ -21,7 +21,11 @@
 #define EIGEN_MAX_STATIC_ALIGN_BYTES 16
 #include "comanip/model/narm_lanes.hpp"
 
-#if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__)
+// COMANIP_NARM_LANES_OFF (src/CMakeLists.txt sets it for sanitizer builds): stubs only. Clang at
+// -O1 leaves Eigen's and std::array's small inline functions on the model's doubles out of line
+// in this object, as weak symbols the linker could share with plain x86-64 code (the symbol
+// check, integrate/batch.hpp); GCC at -O2 and above inlines them all (checked by the test).
+#if defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__) && !defined(COMANIP_NARM_LANES_OFF)
 #include "comanip/integrate/lane_simd.hpp"
 #include "comanip/integrate/lane_runner.hpp"
 #include "comanip/model/narm.hpp"
@@ -90,6 +94,19 @@ struct NumTraits<comanip::batch::COMANIP_LANE_NS::L> : GenericNumTraits<double> 
   using Literal = double;
   enum { IsComplex = 0, IsInteger = 0, IsSigned = 1, RequireInitialization = 0, ReadCost = 1, AddCost = 1, MulCost = 1 };
 };
+namespace internal {
+/// Matrices of L take L's own alignment (a register's), not Eigen's default for their byte
+/// size: that is capped at EIGEN_MAX_STATIC_ALIGN_BYTES = 16 here, below L's (clang refuses
+/// the under-aligned arrays).
+template <int Size>
+struct compute_default_alignment<comanip::batch::COMANIP_LANE_NS::L, Size> {
+  enum { value = 0 };
+};
+template <>
+struct compute_default_alignment<comanip::batch::COMANIP_LANE_NS::L, Dynamic> {
+  enum { value = 0 };
+};
+}  // namespace internal
 /// A double times a matrix of L (the model's constants scale its lane expressions).
 template <class Op>
 struct ScalarBinaryOpTraits<double, comanip::batch::COMANIP_LANE_NS::L, Op> {
@@ -189,6 +206,8 @@ void eval_at(const NArmModel<n>& m, const double* t, const double* x, double* dx
 
 }  // namespace
 
+bool narm_lanes_built() { return true; }
+
 bool eval_narm(const NArmModel<2>& m, unsigned long layout, const double* t, const double* x, double* dx, double* g) {
   if (layout != COMANIP_NARM_LAYOUT(m)) return false;
   eval_at<2>(m, t, x, dx, g);
@@ -229,6 +248,7 @@ bool integrate_narm(const NArmModel<4>& m, unsigned long layout, const double* i
 #else
 
 namespace comanip::batch::COMANIP_LANE_NS {
+bool narm_lanes_built() { return false; }
 bool eval_narm(const NArmModel<2>&, unsigned long, const double*, const double*, double*, double*) { return false; }
 bool eval_narm(const NArmModel<3>&, unsigned long, const double*, const double*, double*, double*) { return false; }
 bool eval_narm(const NArmModel<4>&, unsigned long, const double*, const double*, double*, double*) { return false; }
