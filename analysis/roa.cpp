@@ -16,6 +16,7 @@
 #include "comanip/analysis/roa.hpp"
 #include "comanip/analysis/roa_narm.hpp"
 #include "comanip/integrate/batch.hpp"
+#include "comanip/model/narm_lanes.hpp"
 #include "comanip/io/csv.hpp"
 #include "comanip/model/geometry.hpp"
 #include "comanip/simulate.hpp"
@@ -216,12 +217,13 @@ int run_roa_cmd(const RoaOptions& o) {
   auto run_chunk = [&](long start, long n) {
     return narm ? narm_sweep->run_chunk(start, n) : reduced_sweep->run_chunk(start, n);
   };
-  const bool lanes = !narm && reduced_sweep->lanes();
-  const std::string head =
-      header(c, spec, cert,
-             lanes ? batch::kernel_name(batch::Kernel::best)
-                   : narm ? "off (N arms run on the scalar integrators; their lanes are issue 13)" : "off",
-             o.certificate);
+  const bool lanes = narm ? narm_sweep->lanes() : reduced_sweep->lanes();
+  const bool narm_beyond_lanes = narm && narm_sweep->arms() > batch::narm_lanes_max_arms;
+  const std::string head = header(c, spec, cert,
+                                  lanes               ? batch::kernel_name(batch::Kernel::best)
+                                  : narm_beyond_lanes ? "off (the N-arm lanes hold N <= 4)"
+                                                      : "off",
+                                  o.certificate);
   if (!o.certificate.empty() && ranks.rank == 0) {
     if (!cert.proof) throw std::invalid_argument(fmt::format("--certificate: no certified set to prove: {}", cert.method));
     std::ostringstream text;
@@ -315,7 +317,7 @@ std::function<int()> add_roa(CLI::App& app) {
   auto o = std::make_shared<RoaOptions>();
   o->config.add_to(*sub, "fig8");
   sub->add_option("--model", o->model,
-                  "reduced | narm (default: the scenario's). narm: the N-arm model on the scalar integrators; the axes "
+                  "reduced | narm (default: the scenario's). narm: the N-arm model (in the SIMD lanes for N <= 4 with odeint or dop853); the axes "
                   "are the estimate errors eps_1(0), eps_2(0) of arms 1, 2 and every arm's d_hat(0), arms 3..N keep "
                   "their eps_i(0); no certified set (docs/narm.md)");
   sub->add_option("--sampler", o->sampler, "grid | sobol | lhs")->capture_default_str();
