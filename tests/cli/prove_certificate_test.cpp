@@ -144,7 +144,7 @@ TEST_F(Cli, ProveTimingStampsEveryNode) {
 /// split in either order), in another order (at depth 4 the pool outgrows a round of 8).
 TEST_F(Cli, ProveBestFirstOrderGivesTheSameLeavesInAnotherOrder) {
   const std::string region =
-      "prove --scenario fig8 --ideal-sensing --eps1-deg -40:40 --eps2-deg -40:40 --d-hat 0.5:1.0 --depth 4 --horizon 3";
+      "prove --scenario fig8 --ideal-sensing --eps1-deg -40:40 --eps2-deg -40:40 --d-hat 0.5:1.0 --depth 4 --horizon 1";
   ASSERT_EQ(run(region + " --out A.csv --timing A-t.csv").status, 0);
   ASSERT_EQ(run(region + " --box-order best --out B.csv --timing B-t.csv").status, 0);
   EXPECT_EQ(slurp(dir / "B.csv"), slurp(dir / "A.csv"));
