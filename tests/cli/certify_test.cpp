@@ -28,9 +28,11 @@ TEST_F(Cli, CertifyWritesACertificateThatChecks) {
   EXPECT_EQ(t.status, 1);
   EXPECT_NE(t.err.find("REJECTED"), std::string::npos) << t.err;
   EXPECT_NE(t.err.find("leaf at line"), std::string::npos) << t.err;
-  // truncated: bad input
-  write("H.cert", text.substr(0, text.size() / 3));
+  // truncated after a whole line: bad input, named so; cut inside a line: bad input too
+  write("H.cert", text.substr(0, text.rfind('\n', text.size() / 3) + 1));
   expect_bad_input("check H.cert", "truncated");
+  write("L.cert", text.substr(0, text.rfind('\n', text.size() / 3) + 5));
+  expect_bad_input("check L.cert", "line");
 }
 
 TEST_F(Cli, CertifyAndCheckRejectBadInput) {

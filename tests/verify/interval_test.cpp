@@ -1,10 +1,14 @@
 // The interval type (verify/interval.hpp) and its gradients (verify/gradient.hpp):
-// enclosures hold the exact value (checked against long double), point
+// its endpoints are MPFI's at 53 bits, bit for bit, on random and special
+// operands; enclosures hold the exact value (checked against long double), point
 // enclosures are tight, x * x is a square, division by zero is the whole line,
 // and the interval gradient satisfies the mean-value theorem it is used for.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <iterator>
 #include <limits>
 #include <random>
 
@@ -13,10 +17,140 @@
 #include "comanip/verify/gradient.hpp"
 #include "comanip/verify/interval.hpp"
 
+#include <mpfi.h>
+
 namespace {
 
 using comanip::verify::Interval;
 constexpr double eps = std::numeric_limits<double>::epsilon();
+
+// ---- The double path against MPFI itself (53-bit endpoints, outward rounding)
+
+/// An operand: random magnitudes from 2^-1074 to 2^1023, and the special values.
+double draw(std::mt19937_64& rng) {
+  static const double special[] = {0.0, -0.0, 1.0, -1.0, HUGE_VAL, -HUGE_VAL, std::numeric_limits<double>::denorm_min(),
+                                   -std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max(),
+                                   -std::numeric_limits<double>::max(), std::numeric_limits<double>::min(), 0x1p-969,
+                                   0x1p-970, 0x1p-900, 3.0, 0.1};
+  std::uniform_int_distribution<int> kind(0, 9), pick(0, std::size(special) - 1), ex(-1074, 1023), small(-40, 40);
+  std::uniform_real_distribution<double> m(1, 2);
+  switch (kind(rng)) {
+    case 0: return special[pick(rng)];
+    case 1: return (rng() & 1 ? -1 : 1) * std::ldexp(m(rng), ex(rng));
+    case 2: return std::nextafter(special[pick(rng)], rng() & 1 ? HUGE_VAL : -HUGE_VAL);
+    default: return (rng() & 1 ? -1 : 1) * std::ldexp(m(rng), small(rng));
+  }
+}
+
+Interval draw_interval(std::mt19937_64& rng) {
+  double a = draw(rng), b = rng() % 4 == 0 ? a : draw(rng);
+  if (a > b) std::swap(a, b);
+  return Interval(a, b);
+}
+
+/// MPFI's result of op on a and b (53 bits), as Interval reads endpoints (+0 for a zero).
+struct Ref {
+  mpfi_t a, b, r;
+  Ref() {
+    mpfi_init2(a, 53);
+    mpfi_init2(b, 53);
+    mpfi_init2(r, 53);
+  }
+  ~Ref() {
+    mpfi_clear(a);
+    mpfi_clear(b);
+    mpfi_clear(r);
+  }
+  void set(const Interval& x, const Interval& y) {
+    mpfi_interv_d(a, x.lo(), x.hi());
+    mpfi_interv_d(b, y.lo(), y.hi());
+  }
+  bool nan() const { return mpfi_nan_p(r) != 0; }
+  double lo() const { return mpfr_get_d(&r->left, MPFR_RNDD) + 0.0; }
+  double hi() const { return mpfr_get_d(&r->right, MPFR_RNDU) + 0.0; }
+};
+
+/// Same endpoints, bit for bit (both NaN counts as the same).
+::testing::AssertionResult same(const Interval& got, const Ref& want) {
+  if (want.nan() && got.is_nan()) return ::testing::AssertionSuccess();
+  auto bits = [](double v) {
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+  };
+  if (!want.nan() && !got.is_nan() && bits(got.lo()) == bits(want.lo()) && bits(got.hi()) == bits(want.hi()))
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << std::hexfloat << "got [" << got.lo() << ", " << got.hi() << "] want ["
+                                       << (want.nan() ? NAN : want.lo()) << ", " << (want.nan() ? NAN : want.hi())
+                                       << "]";
+}
+
+TEST(Interval, EndpointsAreMpfisBitForBitOnRandomAndSpecialOperands) {
+  // 200,000 operand pairs per operation, a third with a special value (0, -0,
+  // inf, the largest and the subnormal doubles, 2^-969, ... and their
+  // neighbours), a third over every binary exponent, a third near 1.
+  std::mt19937_64 rng(11);
+  Ref ref;
+  for (int i = 0; i < 200000; ++i) {
+    const Interval x = draw_interval(rng), y = draw_interval(rng);
+    ref.set(x, y);
+    mpfi_add(ref.r, ref.a, ref.b);
+    ASSERT_TRUE(same(x + y, ref)) << std::hexfloat << "add " << x.lo() << " " << x.hi() << " " << y.lo() << " " << y.hi();
+    mpfi_sub(ref.r, ref.a, ref.b);
+    ASSERT_TRUE(same(x - y, ref)) << std::hexfloat << "sub " << x.lo() << " " << x.hi() << " " << y.lo() << " " << y.hi();
+    mpfi_mul(ref.r, ref.a, ref.b);
+    ASSERT_TRUE(same(x * y, ref)) << std::hexfloat << "mul " << x.lo() << " " << x.hi() << " " << y.lo() << " " << y.hi();
+    mpfi_div(ref.r, ref.a, ref.b);
+    if (ref.nan()) mpfi_interv_d(ref.r, -HUGE_VAL, HUGE_VAL);  // the class's convention for 0 / 0 and the like
+    ASSERT_TRUE(same(x / y, ref)) << std::hexfloat << "div " << x.lo() << " " << x.hi() << " " << y.lo() << " " << y.hi();
+    mpfi_sqr(ref.r, ref.a);
+    ASSERT_TRUE(same(x * x, ref)) << std::hexfloat << "sqr " << x.lo() << " " << x.hi();
+    mpfi_union(ref.r, ref.a, ref.b);
+    ASSERT_TRUE(same(hull(x, y), ref)) << std::hexfloat << "hull " << x.lo() << " " << x.hi() << " " << y.lo() << " " << y.hi();
+    mpfi_neg(ref.r, ref.a);
+    ASSERT_TRUE(same(-x, ref));
+    const double d = draw(rng);  // a double operand is the point interval
+    ref.set(x, Interval(d));
+    mpfi_mul_d(ref.r, ref.a, d);
+    ASSERT_TRUE(same(x * d, ref)) << std::hexfloat << "mul_d " << x.lo() << " " << x.hi() << " " << d;
+    mpfi_add_d(ref.r, ref.a, d);
+    ASSERT_TRUE(same(x + d, ref)) << std::hexfloat << "add_d " << x.lo() << " " << x.hi() << " " << d;
+    mpfi_d_sub(ref.r, d, ref.a);
+    ASSERT_TRUE(same(d - x, ref)) << std::hexfloat << "d_sub " << d << " " << x.lo() << " " << x.hi();
+  }
+}
+
+TEST(Interval, ChainsOfOperationsStayMpfisBitForBit) {
+  // The validated integrator's use: long chains on moderate values, where every
+  // result feeds the next operation (so a one-ulp difference would propagate).
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-2, 2);
+  std::uniform_int_distribution<int> op(0, 5);
+  Ref ref;
+  mpfi_t acc;
+  mpfi_init2(acc, 53);
+  for (int run = 0; run < 200; ++run) {
+    Interval x(0.3 + 0.1 * run, 0.31 + 0.1 * run);
+    mpfi_interv_d(acc, x.lo(), x.hi());
+    for (int k = 0; k < 500; ++k) {
+      double a = u(rng), b = a + 0.01 * std::abs(u(rng));
+      const Interval y(a, b);
+      mpfi_interv_d(ref.b, a, b);
+      switch (op(rng)) {
+        case 0: x = x + y, mpfi_add(acc, acc, ref.b); break;
+        case 1: x = x - y, mpfi_sub(acc, acc, ref.b); break;
+        case 2: x = x * y, mpfi_mul(acc, acc, ref.b); break;
+        case 3: x = x / (y + 3.0), mpfi_add_d(ref.b, ref.b, 3.0), mpfi_div(acc, acc, ref.b); break;
+        case 4: x = sin(x) + x * 0.5, mpfi_sin(ref.r, acc), mpfi_mul_d(acc, acc, 0.5), mpfi_add(acc, ref.r, acc); break;
+        default: x = cos(x) * 2.0, mpfi_cos(acc, acc), mpfi_mul_d(acc, acc, 2.0); break;
+      }
+      mpfi_set(ref.r, acc);
+      ASSERT_TRUE(same(x, ref)) << "run " << run << " step " << k;
+      if (!x.is_bounded() || x.hi() - x.lo() > 1e3) break;
+    }
+  }
+  mpfi_clear(acc);
+}
 
 TEST(Interval, PointEnclosuresHoldTheLongDoubleValueWithinTwoUlps) {
   std::mt19937_64 rng(3);

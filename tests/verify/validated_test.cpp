@@ -18,9 +18,14 @@
 namespace comanip::verify {
 namespace {
 
+/// MPFI's exp of a (the test problems' exact solutions).
 Interval exp(const Interval& a) {
-  Interval r;
-  mpfi_exp(r.get(), a.get());
+  mpfi_t x;
+  mpfi_init2(x, Interval::precision);
+  mpfi_interv_d(x, a.lo(), a.hi());
+  mpfi_exp(x, x);
+  const Interval r = mpfi_nan_p(x) ? Interval() : Interval(mpfr_get_d(&x->left, MPFR_RNDD), mpfr_get_d(&x->right, MPFR_RNDU));
+  mpfi_clear(x);
   return r;
 }
 

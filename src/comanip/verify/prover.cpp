@@ -18,11 +18,6 @@
 
 namespace comanip::verify {
 
-std::string arithmetic_description() {
-  return fmt::format("MPFI {} (MPFR {}), {}-bit outward-rounded endpoints", mpfi_get_version(), mpfr_get_version(),
-                     Interval::precision);
-}
-
 namespace {
 
 constexpr double inf = std::numeric_limits<double>::infinity();
