@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 #include <mpfi.h>
 
+#include <bit>
+#include <cstdint>
+
 #include <cmath>
 #include <limits>
 #include <map>
@@ -57,8 +60,8 @@ TEST(Series, CoefficientsOfKnownFunctions) {
 struct Decay {
   static constexpr int dim = 1;
   double lambda = 0.8;
-  template <class C>
-  void rhs(const Series<C>&, const std::array<Series<C>, 1>& x, std::array<Series<C>, 1>& dx) const {
+  template <class S>
+  void rhs(const S&, const std::array<S, 1>& x, std::array<S, 1>& dx) const {
     dx[0] = -lambda * x[0];
   }
 };
@@ -67,8 +70,8 @@ struct Decay {
 struct Oscillator {
   static constexpr int dim = 2;
   double A = 0.3, w = 2.0;
-  template <class C>
-  void rhs(const Series<C>& t, const std::array<Series<C>, 2>& x, std::array<Series<C>, 2>& dx) const {
+  template <class S>
+  void rhs(const S& t, const std::array<S, 2>& x, std::array<S, 2>& dx) const {
     dx[0] = x[1];
     dx[1] = -1.0 * x[0] + A * sin(w * t);
   }
@@ -159,6 +162,65 @@ TEST(Validated, PointEnclosureShrinksWithTheStepAtTheOrder) {
   EXPECT_GT(w1 / w2, std::exp2(order)) << w1 << " " << w2;
   // and a higher order at the same step is tighter
   EXPECT_LT(width_at_1(0x1p-3, 6), w1 / 100);
+}
+
+/// The coefficients as Series give them: the whole right-hand side on series of
+/// length k + 1 for each order k (the O(p^3) way the tape replaces).
+template <class P, class C>
+std::vector<std::array<C, P::dim>> series_coefficients(const P& problem, const Interval& t0,
+                                                       const std::array<C, P::dim>& x0, int order) {
+  constexpr int n = P::dim;
+  std::vector<std::array<C, n>> xs{x0};
+  for (int k = 0; k < order; ++k) {
+    const std::size_t len = static_cast<std::size_t>(k) + 1;
+    const Series<C> t = Series<C>::variable(len, C(t0));
+    std::array<Series<C>, n> x, f;
+    for (int i = 0; i < n; ++i) {
+      x[i] = Series<C>(len);
+      for (std::size_t j = 0; j < len; ++j) x[i][j] = xs[j][i];
+    }
+    problem.rhs(t, x, f);
+    std::array<C, n> next;
+    for (int i = 0; i < n; ++i) next[i] = f[i][static_cast<std::size_t>(k)] / static_cast<double>(k + 1);
+    xs.push_back(next);
+  }
+  return xs;
+}
+
+bool same_bits(const Interval& a, const Interval& b) {
+  return (a.is_nan() && b.is_nan()) ||
+         (std::bit_cast<std::uint64_t>(a.lo()) == std::bit_cast<std::uint64_t>(b.lo()) &&
+          std::bit_cast<std::uint64_t>(a.hi()) == std::bit_cast<std::uint64_t>(b.hi()));
+}
+
+/// The tape (Jet, Tape) gives Series' coefficients bit for bit: the reduced loop at
+/// order 12 from a box (Interval) and with the Jacobian (Gradient<3>), under the
+/// Fig. 9 excitation (a sinusoid in t), and the forced oscillator.
+TEST(Tape, CoefficientsAreThoseOfSeriesBitForBit) {
+  const ReducedSeriesProblem problem(scenario("fig9").params);
+  const Interval t0(3.25, 3.5);
+  const std::array<Interval, 3> box{Interval(-0.05, 0.02), Interval(0.01, 0.04), Interval(1.9, 2.3)};
+  const auto a = taylor_coefficients(problem, t0, box, 12), b = series_coefficients(problem, t0, box, 12);
+  ASSERT_EQ(a.size(), 13u);
+  ASSERT_EQ(b.size(), 13u);
+  for (std::size_t k = 0; k < a.size(); ++k)
+    for (int i = 0; i < 3; ++i) EXPECT_TRUE(same_bits(a[k][i], b[k][i])) << "order " << k << " component " << i;
+  using G = Gradient<3>;
+  std::array<G, 3> g;
+  for (int i = 0; i < 3; ++i) g[i] = G::variable(box[i], i);
+  const auto ga = taylor_coefficients(problem, t0, g, 9), gb = series_coefficients(problem, t0, g, 9);
+  for (std::size_t k = 0; k < ga.size(); ++k)
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_TRUE(same_bits(ga[k][i].v, gb[k][i].v)) << "order " << k << " component " << i;
+      for (int j = 0; j < 3; ++j) EXPECT_TRUE(same_bits(ga[k][i].d[j], gb[k][i].d[j])) << k << " " << i << " " << j;
+    }
+  const Oscillator osc;
+  const std::array<Interval, 2> x0{Interval(0.5, 0.6), Interval(-0.1, 0.0)};
+  const auto oa = taylor_coefficients(osc, Interval(0.75), x0, 14), ob = series_coefficients(osc, Interval(0.75), x0, 14);
+  for (std::size_t k = 0; k < oa.size(); ++k)
+    for (int i = 0; i < 2; ++i) EXPECT_TRUE(same_bits(oa[k][i], ob[k][i])) << "oscillator order " << k;
+  // and the coefficients are the oscillator's: x'' = -x + A sin(w t), so 2 x_[2] = -x_[0] + A sin(w t0)
+  EXPECT_TRUE(meets(2.0 * oa[2][0], -x0[0] + osc.A * sin(osc.w * Interval(0.75))));
 }
 
 /// The reduced closed loop: enclosures of a small box around the Fig. 9 start hold

@@ -49,18 +49,21 @@ struct ReducedSeriesProblem {
 
   explicit ReducedSeriesProblem(ModelParams params);  ///< throws std::invalid_argument outside the scope
 
-  template <class C>
-  Series<C> signal(const Signal& s, const Series<C>& t) const {
-    if (s.kind == Signal::Kind::constant) return Series<C>(t.size(), C(s.value));
+  /// A motion signal on the series type S (Series<C> or Jet<C>, verify/taylor.hpp).
+  template <class S>
+  S signal(const Signal& s, const S& t) const {
+    using C = typename S::coefficient;
+    if (s.kind == Signal::Kind::constant) return S(t.size(), C(s.value));
     return s.value + s.amplitude * sin(s.omega * t + s.phase);
   }
 
-  template <class C>
-  void rhs(const Series<C>& t, const std::array<Series<C>, dim>& x, std::array<Series<C>, dim>& dx) const {
-    const Series<C> w = signal(p.motion.phi_dot, t);
-    const Errors<Series<C>> e{x[0], x[1], 0.5 * w / x[2], p.motion.v_o.value};  // (17), (32)
-    const Series<C> ps = psi(e, p.force, p.variants.psi);
-    const Series<C> dl(x[2].size(), C(delta));  // the constant interval 1/d
+  template <class S>
+  void rhs(const S& t, const std::array<S, dim>& x, std::array<S, dim>& dx) const {
+    using C = typename S::coefficient;
+    const S w = signal(p.motion.phi_dot, t);
+    const Errors<S> e{x[0], x[1], 0.5 * w / x[2], p.motion.v_o.value};  // (17), (32)
+    const S ps = psi(e, p.force, p.variants.psi);
+    const S dl(x[2].size(), C(delta));  // the constant interval 1/d
     adaptive_law(x[0], x[1], x[2], ps, dl, p.adapt, dx[0], dx[1], dx[2]);
   }
 

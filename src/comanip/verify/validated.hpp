@@ -3,10 +3,11 @@
 // enclosures of every solution, step by step (Lohner's method, Taylor order p).
 //
 // A Problem has `static constexpr int dim` and
-//   template <class C> void rhs(const Series<C>& t, const std::array<Series<C>, dim>& x,
-//                               std::array<Series<C>, dim>& dx) const;
-// evaluated on Taylor series (verify/taylor.hpp); time enters as the series t0 + tau,
-// so inputs such as A sin(w t) carry their own series.
+//   template <class S> void rhs(const S& t, const std::array<S, dim>& x, std::array<S, dim>& dx) const;
+// evaluated on Taylor series S (verify/taylor.hpp: Series<C> of one coefficient for the
+// a-priori enclosure, Jet<C> recording a tape for the coefficients; S::coefficient is C,
+// S(t.size(), c) the constant c); time enters as the series t0 + tau, so inputs such as
+// A sin(w t) carry their own series.
 //
 // The set is x_c + B r, r in R (x_c a point, B a double matrix, R an interval box).
 // One step [t, t + h], X = hull of the set:
@@ -15,8 +16,8 @@
 //      the same for the variational equation J' = Df J, J(t) = I: EJ with
 //      I + [0, h] Df([t, t + h], E) EJ inside EJ;
 //   2. Taylor coefficients x_[k] (normalised, x = sum x_[k] tau^k) by the recurrence
-//      x_[k+1] = f_[k] / (k + 1) on Series arithmetic; their derivatives with respect to
-//      the initial state on Gradient coefficients;
+//      x_[k+1] = f_[k] / (k + 1) on Series arithmetic, order by order on a tape; their
+//      derivatives with respect to the initial state on Gradient coefficients;
 //   3. x(t + h) = sum_{k<=p} x_[k](t, x0) h^k + x_[p+1](xi, x(xi)) h^{p+1}, xi in [t, t+h]
 //      (Lagrange remainder, per component), the remainder enclosed by x_[p+1]([t,t+h], E);
 //      its Jacobian the same way from (E, EJ);
@@ -69,25 +70,30 @@ inline bool subset(const Interval& a, const Interval& b) {
   return !a.is_nan() && !b.is_nan() && b.lo() <= a.lo() && a.hi() <= b.hi();
 }
 
-/// The normalised Taylor coefficients x_[0..order] of the solution through (t0, x0).
+/// The normalised Taylor coefficients x_[0..order] of the solution through (t0, x0):
+/// x_[k+1] = f_[k] / (k + 1), with f's coefficients from the right-hand side
+/// recorded once on a tape (verify/taylor.hpp) and evaluated order by order.
 template <class P, class C>
 std::vector<std::array<C, P::dim>> taylor_coefficients(const P& problem, const Interval& t0,
                                                        const std::array<C, P::dim>& x0, int order) {
   constexpr int n = P::dim;
+  const std::size_t len = static_cast<std::size_t>(order) + 1;
+  Tape<C> tape(len);
+  const typename Jet<C>::Recording recording(tape);
+  const Jet<C> t = Jet<C>::time(C(t0));
+  std::array<Jet<C>, n> x, f;
+  for (int i = 0; i < n; ++i) x[i] = Jet<C>::input(x0[i]);
+  problem.rhs(t, x, f);
   std::vector<std::array<C, n>> xs;
-  xs.reserve(static_cast<std::size_t>(order) + 1);
+  xs.reserve(len);
   xs.push_back(x0);
-  for (int k = 0; k < order; ++k) {
-    const std::size_t len = static_cast<std::size_t>(k) + 1;
-    const Series<C> t = Series<C>::variable(len, C(t0));
-    std::array<Series<C>, n> x, f;
-    for (int i = 0; i < n; ++i) {
-      x[i] = Series<C>(len);
-      for (std::size_t j = 0; j < len; ++j) x[i][j] = xs[j][i];
-    }
-    problem.rhs(t, x, f);
+  for (std::size_t k = 0; k + 1 < len; ++k) {
+    if (k > 0) tape.compute(k);
     std::array<C, n> next;
-    for (int i = 0; i < n; ++i) next[i] = f[i][static_cast<std::size_t>(k)] / static_cast<double>(k + 1);
+    for (int i = 0; i < n; ++i) {
+      next[i] = tape.at(f[i].id(), k) / static_cast<double>(k + 1);
+      tape.at(x[i].id(), k + 1) = next[i];
+    }
     xs.push_back(std::move(next));
   }
   return xs;
