@@ -104,17 +104,7 @@ struct NArmRowRecorder {
 
   void finish(Status status, double t_end, const std::string& message) {
     row.peak_speed = std::sqrt(peak_speed_sq);
-    row.t_end = t_end;
-    switch (status) {
-      case Status::completed:
-        row.fate = inside ? Fate::converged : Fate::undecided;
-        if (inside) row.t_converge = last_out;
-        break;
-      case Status::singular_set: row.fate = Fate::singular; break;
-      case Status::domain_exit: row.fate = Fate::domain_exit; break;
-      default: row.fate = Fate::failure; break;
-    }
-    if (row.fate != Fate::converged) row.reason = message;
+    finish_row(row, status, t_end, inside, last_out, message);  // (no target_reached: the N-arm runs have no level event)
   }
 };
 

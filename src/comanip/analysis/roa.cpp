@@ -346,18 +346,7 @@ struct RowRecorder {
 
   void finish(Status status, double t_end, const std::string& message) {
     row.peak_speed = std::max(row.peak_speed, std::sqrt(peak_speed_sq));
-    row.t_end = t_end;
-    switch (status) {
-      case Status::completed:
-        row.fate = inside ? Fate::converged : Fate::undecided;
-        if (inside) row.t_converge = last_out;
-        break;
-      case Status::target_reached: row.fate = Fate::certified; break;
-      case Status::singular_set: row.fate = Fate::singular; break;
-      case Status::domain_exit: row.fate = Fate::domain_exit; break;
-      default: row.fate = Fate::failure; break;
-    }
-    if (row.fate != Fate::converged && row.fate != Fate::certified) row.reason = message;
+    finish_row(row, status, t_end, inside, last_out, message);
   }
 
   /// The lanes' outcome as run() would have reported it (status, message; integrate/lane_outcome.hpp).
@@ -368,6 +357,21 @@ struct RowRecorder {
 };
 
 }  // namespace
+
+void finish_row(RoaRow& row, Status status, double t_end, bool inside, double last_out, const std::string& message) {
+  row.t_end = t_end;
+  switch (status) {
+    case Status::completed:
+      row.fate = inside ? Fate::converged : Fate::undecided;
+      if (inside) row.t_converge = last_out;
+      break;
+    case Status::target_reached: row.fate = Fate::certified; break;
+    case Status::singular_set: row.fate = Fate::singular; break;
+    case Status::domain_exit: row.fate = Fate::domain_exit; break;
+    default: row.fate = Fate::failure; break;
+  }
+  if (row.fate != Fate::converged && row.fate != Fate::certified) row.reason = message;
+}
 
 RoaRow RoaClassifier::classify(long index, double eps1, double eps2, double d_hat) {
   Impl& m = *impl_;

@@ -36,6 +36,7 @@
 #include "comanip/analysis/sampling.hpp"
 #include "comanip/model/reduced_lanes.hpp"
 #include "comanip/integrate/options.hpp"
+#include "comanip/integrate/result.hpp"
 #include "comanip/model/parameters.hpp"
 
 namespace comanip {
@@ -77,6 +78,13 @@ struct RoaRow {
   bool in_certified = false;  ///< inside {V_w < c*}
   std::string reason;      ///< the solver's message when not converged
 };
+
+/// The end of a row's run, for every model's sweep: its fate from how the run
+/// ended (a completed run converged if its last sample was inside the
+/// tolerances, else undecided; target_reached: certified), t_end, t_converge =
+/// last_out (the last sample time outside the tolerances) for a converged row,
+/// and the solver's message as the reason for any other fate.
+void finish_row(RoaRow& row, Status status, double t_end, bool inside, double last_out, const std::string& message);
 
 namespace verify {
 struct LevelProof;
