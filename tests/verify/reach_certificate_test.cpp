@@ -220,6 +220,44 @@ TEST(ReachCertificate, SmallRunHoldsAndUnsoundChangesAreRejected) {
   EXPECT_THROW(check("comanip-certificate 1\n"), std::invalid_argument);
 }
 
+TEST(ReachCertificate, CornerProofHoldsAndAWiderLastSetIsRejected) {
+  // fig8, sensing (44), eps_i in [12, 30] deg, d_hat in [0.6, 0.8] m, depth 3: box 0's
+  // last step-end box is not inside {V_w < c_lo}, but every corner of its parallelepiped
+  // x_c + B R is (V_w and the domain are convex: docs/prove.md section 1)
+  const InitialBox root{{12 * deg, 12 * deg, 0.6}, {30 * deg, 30 * deg, 0.8}};
+  const Certified run = certify_region("fig8", root, 3, false);
+  long b = -1;
+  for (std::size_t i = 0; i < run.leaves.size() && b < 0; ++i)
+    if (run.leaves[i].outcome.reason.find("corners") != std::string::npos) b = static_cast<long>(i);
+  ASSERT_GE(b, 0) << "no box proven by the corners of its set";
+  const auto& o = run.leaves[static_cast<std::size_t>(b)].outcome;
+  ASSERT_EQ(o.fate, BoxFate::converges);
+  ASSERT_FALSE(o.chain.empty());
+  const ReachCheckResult ok = check(run.text);
+  ASSERT_TRUE(ok.ok) << ok.message;
+  // the last set's R widened outwards (still an enclosure of the step, so every step
+  // checks), until its corners leave {V_w < c_lo}: rejected at the last enclosure
+  auto lines = lines_of(run.text);
+  const std::size_t i = step_line(lines, b, static_cast<long>(o.chain.size()) - 1);
+  auto t = fields(lines[i]);
+  std::size_t r = 0;
+  while (r < t.size() && t[r] != "R") ++r;
+  ASSERT_LT(r + 6, t.size());
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double lo = std::strtod(t[r + 1 + 2 * k].c_str(), nullptr), hi = std::strtod(t[r + 2 + 2 * k].c_str(), nullptr);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%a", lo - 0.1);
+    t[r + 1 + 2 * k] = buf;
+    std::snprintf(buf, sizeof buf, "%a", hi + 0.1);
+    t[r + 2 + 2 * k] = buf;
+  }
+  lines[i] = unfields(t);
+  const ReachCheckResult wide = check(join(lines));
+  EXPECT_FALSE(wide.ok);
+  EXPECT_NE(wide.message.find("box " + std::to_string(b) + " "), std::string::npos) << wide.message;
+  EXPECT_NE(wide.message.find("is not inside {V_w < c_lo}"), std::string::npos) << wide.message;
+}
+
 TEST(ReachCertificate, FailingBoxHoldsAndItsChangesAreRejected) {
   // around a sampled start that reaches f = 0 at t = 0.117 s (docs/prove.md §3): fails in 5 steps
   const InitialBox root{{-75 * deg, -77 * deg, 1.75}, {-72 * deg, -74 * deg, 1.85}};

@@ -13,6 +13,7 @@
 
 #include "comanip/integrate/integrate.hpp"
 #include "comanip/io/scenarios.hpp"
+#include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
 #include "comanip/verify/reach.hpp"
 #include "comanip/verify/taylor.hpp"
@@ -221,6 +222,46 @@ TEST(Tape, CoefficientsAreThoseOfSeriesBitForBit) {
     for (int i = 0; i < 2; ++i) EXPECT_TRUE(same_bits(oa[k][i], ob[k][i])) << "oscillator order " << k;
   // and the coefficients are the oscillator's: x'' = -x + A sin(w t), so 2 x_[2] = -x_[0] + A sin(w t0)
   EXPECT_TRUE(meets(2.0 * oa[2][0], -x0[0] + osc.A * sin(osc.w * Interval(0.75))));
+}
+
+/// LohnerSet::corners: each corner box holds x_c + B v computed in long double, and a
+/// convex function (V_w) over random points of the set stays below its largest value
+/// over the corner boxes (the test prove_box uses for {V_w < c_lo}).
+TEST(LohnerSet, CornersHoldTheVerticesAndBoundAConvexFunction) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Interval delta = 1.0 / Interval(0.485);
+  for (int trial = 0; trial < 200; ++trial) {
+    LohnerSet<3> s;
+    for (int i = 0; i < 3; ++i) {
+      s.centre[i] = i == 2 ? 2.0 + 0.5 * u(rng) : 0.3 * u(rng);
+      for (int j = 0; j < 3; ++j) s.B[i][j] = u(rng);
+      const double a = 0.05 * u(rng), w = 0.02 * std::abs(u(rng));
+      s.R[i] = Interval(a - w, a + w);
+    }
+    const auto corners = s.corners();
+    double worst = -HUGE_VAL;
+    for (int v = 0; v < 8; ++v) {
+      const auto& c = corners[static_cast<std::size_t>(v)];
+      for (int i = 0; i < 3; ++i) {
+        long double x = s.centre[i];
+        for (int j = 0; j < 3; ++j)
+          x += static_cast<long double>(s.B[i][j]) * ((v >> j) & 1 ? s.R[j].hi() : s.R[j].lo());
+        ASSERT_LE(static_cast<long double>(c[i].lo()), x) << trial << " corner " << v;
+        ASSERT_GE(static_cast<long double>(c[i].hi()), x) << trial << " corner " << v;
+      }
+      worst = std::max(worst, lyapunov(c[0], c[1], c[2], delta, 33.0).hi());
+    }
+    for (int k = 0; k < 200; ++k) {
+      std::array<double, 3> r{}, x{};
+      for (int j = 0; j < 3; ++j) r[j] = s.R[j].lo() + (s.R[j].hi() - s.R[j].lo()) * (0.5 + 0.5 * u(rng));
+      for (int i = 0; i < 3; ++i) {
+        x[i] = s.centre[i];
+        for (int j = 0; j < 3; ++j) x[i] += s.B[i][j] * r[j];
+      }
+      ASSERT_LE(lyapunov(x[0], x[1], x[2], 1.0 / 0.485, 33.0), worst * (1 + 1e-12)) << trial;
+    }
+  }
 }
 
 /// The reduced closed loop: enclosures of a small box around the Fig. 9 start hold

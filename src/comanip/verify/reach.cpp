@@ -96,6 +96,14 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
   auto in_certified = [&](const IVec<3>& x) {
     return inside_domain(x) && certainly_lt(lyapunov(x[0], x[1], x[2], delta, p.adapt.k_delta), level);
   };
+  // The set x_c + B R at a step's end is a parallelepiped, often much thinner than
+  // its hull (the step-end box): V_w is convex and the domain a convex box, so the
+  // parallelepiped lies in {V_w < c_lo} and the domain when every corner does.
+  auto set_in_certified = [&](const LohnerSet<3>& s) {
+    for (const IVec<3>& c : s.corners())
+      if (!in_certified(c)) return false;
+    return true;
+  };
   auto beyond_boundary = [&](const IVec<3>& x) {
     for (int i = 0; i < 2; ++i)
       if (certainly_lt(half_pi, x[i]) || certainly_lt(x[i], -half_pi)) return true;
@@ -156,6 +164,8 @@ BoxOutcome prove_box(const ReducedSeriesProblem& problem, const InitialBox& box,
       if (!touched.empty()) touched_at = t;
     }
     if (touched_at < 0 && in_certified(step.end)) return proven(BoxFate::converges, "certified set");
+    if (touched_at < 0 && set_in_certified(step.set))
+      return proven(BoxFate::converges, "certified set (the corners of its parallelepiped)");
     if (beyond_boundary(step.end)) return proven(BoxFate::fails, "crossed |eps_i| = pi/2");
     if (sensing && sign(problem.force(step.end, Interval(t))) == -f_sign0) return proven(BoxFate::fails, "crossed f = 0");
     if (touched_at >= 0 && t - touched_at >= o.after_touch) {

@@ -96,7 +96,7 @@ const char* to_string(BoxFate f);
 
 struct BoxOutcome {
   BoxFate fate = BoxFate::unresolved;
-  std::string reason;   ///< "certified set" / which set was crossed / why unresolved
+  std::string reason;   ///< "certified set" (its box, or the corners of its parallelepiped) / which set was crossed / why unresolved
   double t = 0;         ///< time of the proof, or where the integration stopped [s]
   long steps = 0;       ///< accepted validated steps
   long rejected = 0;    ///< steps retried with h / 2

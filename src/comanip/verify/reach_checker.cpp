@@ -736,6 +736,19 @@ ReachCheckResult check_reach_certificate(std::istream& in) {
   auto in_certified = [&](const V3& x) {
     return inside_domain(x) && below(lyapunov(x[0], x[1], x[2], delta_v, loop.adapt.k_delta), c_lo);
   };
+  // or every corner x_c + B v (v a corner of R) of the last set: V_w and the domain are convex
+  auto set_in_certified = [&](const Set& s) {
+    for (int v = 0; v < 8; ++v) {
+      V3 c;
+      for (int i = 0; i < 3; ++i) {
+        Iv a(s.centre[i]);
+        for (int j = 0; j < 3; ++j) a += s.B[i][j] * Iv((v >> j) & 1 ? s.R[j].hi() : s.R[j].lo());
+        c[i] = a;
+      }
+      if (!in_certified(c)) return false;
+    }
+    return true;
+  };
   auto beyond_boundary = [&](const V3& x) {
     for (int i = 0; i < 2; ++i)
       if (below(half_pi, x[i]) || below(x[i], minus_half_pi)) return true;
@@ -843,7 +856,7 @@ ReachCheckResult check_reach_certificate(std::istream& in) {
     r.count(2);
     if (fate == "unresolved") continue;
     if (bad.empty()) {
-      if (fate == "converges" && !in_certified(end))
+      if (fate == "converges" && !in_certified(end) && !set_in_certified(set))
         bad = fmt::format("the last enclosure (t = {} s) is not inside {{V_w < c_lo}}", t_prev);
       if (fate == "fails" && !beyond_boundary(end) && !(sensing && sign(loop.force_at(end, Iv(t_prev))) == -sign0))
         bad = fmt::format("the last enclosure (t = {} s) neither lies beyond |eps_i| = pi/2 nor has the opposite sign of "

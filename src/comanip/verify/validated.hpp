@@ -125,6 +125,19 @@ struct LohnerSet {
     }
     return h;
   }
+  /// The 2^N corners x_c + B v of the set (v a corner of R: v_j = lo or hi of R_j),
+  /// each enclosed in a box (the products and sums rounded outward). A convex
+  /// function's maximum over the set is at a corner.
+  std::array<IVec<N>, (1 << N)> corners() const {
+    std::array<IVec<N>, (1 << N)> c;
+    for (int v = 0; v < (1 << N); ++v)
+      for (int i = 0; i < N; ++i) {
+        Interval a(centre[i]);
+        for (int j = 0; j < N; ++j) a += B[i][j] * Interval((v >> j) & 1 ? R[j].hi() : R[j].lo());
+        c[static_cast<std::size_t>(v)][i] = a;
+      }
+    return c;
+  }
 };
 
 template <int N>
