@@ -6,6 +6,9 @@ its slice, coloured by their proven fate, and the samples of its half of the d_h
 range as dots coloured by their sampled fate.
 
 Usage: figure.py PROVE.csv ROA.csv OUT.png
+PROVE.csv is the --out CSV of comanip prove or its --timing file (the leaves of a run
+stopped early carry their boxes there; the boxes still pending when it stopped are left
+blank, and the percentages are of the whole root box).
 """
 import csv
 import math
@@ -27,10 +30,15 @@ def rows(path):
 
 
 def main():
-    boxes, samples, out = rows(sys.argv[1]), rows(sys.argv[2]), sys.argv[3]
+    boxes = [b for b in rows(sys.argv[1]) if b.get("eps1_lo")]  # a --timing file's splits have no box
+    samples, out = rows(sys.argv[2]), sys.argv[3]
+    timing = "volume_fraction" in boxes[0]
+    for b in boxes:
+        if timing:
+            b["volume"] = b["volume_fraction"]
     d_lo = min(float(b["d_hat_lo"]) for b in boxes)
     d_hi = max(float(b["d_hat_hi"]) for b in boxes)
-    total = sum(float(b["volume"]) for b in boxes)
+    total = 1.0 if timing else sum(float(b["volume"]) for b in boxes)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.8), sharey=True)
     for panel, ax in enumerate(axes):
         h0, h1 = d_lo + panel * (d_hi - d_lo) / 2, d_lo + (panel + 1) * (d_hi - d_lo) / 2
