@@ -34,12 +34,17 @@ double draw(std::mt19937_64& rng) {
                                    0x1p-970, 0x1p-900, 3.0, 0.1};
   std::uniform_int_distribution<int> kind(0, 9), pick(0, std::size(special) - 1), ex(-1074, 1023), small(-40, 40);
   std::uniform_real_distribution<double> m(1, 2);
-  switch (kind(rng)) {
-    case 0: return special[pick(rng)];
-    case 1: return (rng() & 1 ? -1 : 1) * std::ldexp(m(rng), ex(rng));
-    case 2: return std::nextafter(special[pick(rng)], rng() & 1 ? HUGE_VAL : -HUGE_VAL);
-    default: return (rng() & 1 ? -1 : 1) * std::ldexp(m(rng), small(rng));
+  // (every draw in its own statement: the order of a call's arguments differs between
+  // compilers, and GCC and clang are to test the same operands)
+  const int k = kind(rng);
+  if (k == 0) return special[pick(rng)];
+  if (k == 2) {
+    const double v = special[pick(rng)];
+    return std::nextafter(v, rng() & 1 ? HUGE_VAL : -HUGE_VAL);
   }
+  const double sign = rng() & 1 ? -1 : 1, mant = m(rng);
+  const int e = k == 1 ? ex(rng) : small(rng);
+  return sign * std::ldexp(mant, e);
 }
 
 Interval draw_interval(std::mt19937_64& rng) {
@@ -118,6 +123,25 @@ TEST(Interval, EndpointsAreMpfisBitForBitOnRandomAndSpecialOperands) {
     mpfi_d_sub(ref.r, d, ref.a);
     ASSERT_TRUE(same(d - x, ref)) << std::hexfloat << "d_sub " << d << " " << x.lo() << " " << x.hi();
   }
+}
+
+TEST(Interval, SumsNearTheLargestDoubleStayMpfis) {
+  // TwoSum's s - a overflows for some finite sums near DBL_MAX (found by the clang
+  // build's draws: -0x1.6ae6fd5cd083ep+1021 - (-DBL_MAX)); those go to MPFI
+  const double big[] = {std::numeric_limits<double>::max(), 0x1.6ae6fd5cd083ep+1021, 0x1p+1023, 0x1.8p+1023,
+                        0x1.fffffffffffffp+1022, 0x1p+1022, 3.0, 0x1p-1074};
+  Ref ref;
+  for (double a : big)
+    for (double b : big)
+      for (double sa : {-1.0, 1.0})
+        for (double sb : {-1.0, 1.0}) {
+          const Interval x(sa * a), y(sb * b);
+          ref.set(x, y);
+          mpfi_add(ref.r, ref.a, ref.b);
+          ASSERT_TRUE(same(x + y, ref)) << std::hexfloat << "add " << sa * a << " " << sb * b;
+          mpfi_sub(ref.r, ref.a, ref.b);
+          ASSERT_TRUE(same(x - y, ref)) << std::hexfloat << "sub " << sa * a << " " << sb * b;
+        }
 }
 
 TEST(Interval, ChainsOfOperationsStayMpfisBitForBit) {

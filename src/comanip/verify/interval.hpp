@@ -212,13 +212,14 @@ class Interval {
     return x;
   }
   static double next_down(double x) { return -next_up(-x); }
-  /// s + e = a + b exactly (Knuth's TwoSum, exact without overflow); false on overflow.
+  /// s + e = a + b exactly (Knuth's TwoSum, exact without overflow); false on overflow,
+  /// of s or of an intermediate (s - a can overflow when s is finite: then e is not).
   [[gnu::always_inline]] static bool two_sum(double a, double b, double& s, double& e) {
     s = a + b;
     if (!std::isfinite(s)) return false;
     const double bb = s - a;
     e = (a - (s - bb)) + (b - bb);
-    return true;
+    return std::isfinite(e);
   }
   [[gnu::always_inline]] static bool add_down(double a, double b, double& r) {
     double e;
