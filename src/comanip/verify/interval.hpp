@@ -15,7 +15,7 @@
 // operand is not finite, and for a divisor containing 0, sin, cos, sqrt and pi,
 // the operation is MPFI's own (verify/interval.cpp). The reason is speed: the
 // validated integrator (verify/validated.hpp) spent most of its time in MPFR's
-// bookkeeping (docs/prove.md, "Interval arithmetic").
+// bookkeeping (docs/prove.md, "Interval arithmetic and speed").
 //
 // Every endpoint is a double, so a box edge written as a hex float is exact.
 // Closed forms templated over their number type (model/coordination.hpp,
