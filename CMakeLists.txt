@@ -66,6 +66,19 @@ add_library(comanip_warnings INTERFACE)
 target_compile_options(comanip_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${COMANIP_WERROR}>:-Werror>)
 
+# The SIMD lanes' per-ISA files (src/, tests/): AVX2 + FMA, and AVX-512. GCC 12 warns of an
+# uninitialized operand inside its own AVX-512 intrinsics when libstdc++'s simd inlines them
+# (GCC bug 105593, a false positive fixed in GCC 13): silenced in the AVX-512 files only.
+set(COMANIP_AVX2_FLAGS -mavx2 -mfma)
+# SLEEF (libsleef-dev): the lanes' vector pow, sin and cos (integrate/lane_simd.hpp).
+find_path(SLEEF_INCLUDE_DIR sleef.h)
+find_library(SLEEF_LIBRARY sleef)
+if(NOT SLEEF_INCLUDE_DIR OR NOT SLEEF_LIBRARY)
+  message(FATAL_ERROR "comanip needs SLEEF: install the Debian package 'libsleef-dev' (or run scripts/install-deps.sh)")
+endif()
+set(COMANIP_AVX512_FLAGS -mavx2 -mfma -mavx512f -mavx512dq -mavx512vl
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+
 # Revision stamped into every CSV's metadata.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
                 OUTPUT_VARIABLE COMANIP_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE

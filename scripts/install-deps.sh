@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev          # Eigen3
   libsundials-dev        # SUNDIALS 6.4: CVODE, serial N_Vector, dense solver
   libnlopt-cxx-dev       # NLopt (C++ API)
+  libsleef-dev           # SLEEF: the SIMD lanes' vector pow, sin and cos (src/comanip/integrate/lane_simd.hpp)
   libmpfi-dev            # MPFI: rigorous interval arithmetic of the certified-set prover and checker (src/comanip/verify/)
   libboost-dev           # Boost.Odeint (header-only)
   libgtest-dev           # GoogleTest

@@ -19,13 +19,16 @@ target_link_libraries(comanip
          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunnonlinsolfixedpoint_shared
   PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_mpfi $<BUILD_INTERFACE:comanip_warnings>)
 # The SIMD lanes (integrate/batch.hpp, model/reduced_lanes.hpp, model/narm_lanes.hpp): AVX2 + FMA, and AVX-512, in these files
-# only, chosen at run time by batch::best_kernel(); pow from glibc's libmvec.
+# only, chosen at run time by batch::best_kernel(); their register type is libstdc++'s
+# std::experimental::simd (integrate/lane_simd.hpp). COMANIP_AVX2_FLAGS and
+# COMANIP_AVX512_FLAGS (top-level CMakeLists.txt) are the tests' lane files' flags too.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(comanip/model/reduced_lanes_avx2.cpp comanip/model/narm_lanes_avx2.cpp
-                              PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+                              PROPERTIES COMPILE_OPTIONS "${COMANIP_AVX2_FLAGS}")
   set_source_files_properties(comanip/model/reduced_lanes_avx512.cpp comanip/model/narm_lanes_avx512.cpp PROPERTIES
-                              COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl")
-  target_link_libraries(comanip PRIVATE mvec)
+                              COMPILE_OPTIONS "${COMANIP_AVX512_FLAGS}")
+  target_include_directories(comanip PRIVATE ${SLEEF_INCLUDE_DIR})
+  target_link_libraries(comanip PRIVATE ${SLEEF_LIBRARY})
 endif()
 # Headers most of the library's files parse, parsed once (docs/performance.md, "Build
 # time"). Not for the per-ISA lane files: they are compiled with their own -m flags and

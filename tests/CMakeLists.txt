@@ -87,10 +87,11 @@ target_include_directories(lane_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(integrate_tests PRIVATE lane_problems)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(integrate/lane_problems_avx2.cpp integrate/lane_interval_avx2.cpp PROPERTIES
-                              COMPILE_OPTIONS "-mavx2;-mfma")
+                              COMPILE_OPTIONS "${COMANIP_AVX2_FLAGS}")
   set_source_files_properties(integrate/lane_problems_avx512.cpp integrate/lane_interval_avx512.cpp PROPERTIES
-                              COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl")
-  target_link_libraries(integrate_tests PRIVATE mvec)
+                              COMPILE_OPTIONS "${COMANIP_AVX512_FLAGS}")
+  target_include_directories(lane_problems PRIVATE ${SLEEF_INCLUDE_DIR})
+  target_link_libraries(integrate_tests PRIVATE ${SLEEF_LIBRARY})
 endif()
 # The per-ISA lanes share no function with plain x86-64 code (integrate/batch.hpp).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")

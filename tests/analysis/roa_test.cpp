@@ -262,7 +262,7 @@ TEST(Sweep, FastPathClassifiesAsTheReference) {
 }
 
 // The SIMD lanes run, per lane, the scalar odeint backend's algorithm; only
-// their sin/cos (within 1.1e-16 of libm's) and libmvec's pow differ. On the
+// their sin/cos (within 1.1e-16 of libm's) and SLEEF's pow differ. On the
 // 1024-sample sweep above every fate is the same, and the end and convergence
 // times and the peaks agree to what rounding amplified over a 60 s run allows
 // (1e-6 relative; measured 1.2e-11). Also: the lanes' rows do not depend on

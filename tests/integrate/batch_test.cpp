@@ -33,7 +33,7 @@ std::vector<batch::Kernel> kernels() {
 
 // |error| <= 1 ulp of 1 (2.2e-16) against libm over the angles the model meets
 // (|eps| < pi/2, and stages beyond), the motion's phase omega t (t <= 1e4 s),
-// and <= 4 ulp past 1e5, where the lanes hand over to libmvec.
+// and <= 4 ulp past 1e5, where the lanes hand over to SLEEF (its _u10 sin and cos: 1.0 ulp).
 TEST(LaneTrig, SinCosAgreeWithLibm) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   std::mt19937_64 rng(7);

@@ -198,8 +198,8 @@ Tally expect_lanes_are_scalar_runs(const std::string& scenario_name, Backend b, 
       // A run that ends at delta_hat_i = 0 approaches a finite-time blow-up (d_hat_i -> inf, rates
       // ~ 1 / delta_hat): there the flow amplifies a perturbation without bound, the steps shrink,
       // and a last-bit difference may cost one step more or less at the very end (odeint's 5(4),
-      // measured: 1 of its ~150 steps, in 8 of the 20 odeint runs below that end there; DOP853:
-      // none of 20). Such runs must
+      // measured with the lanes' pow from SLEEF: 1 of its ~150 steps, in 16 of the 88 odeint runs
+      // of these tests (both kernels), all at a blow-up; DOP853: none). Such runs must
       // agree in their samples before the end, the event, and its time; their step counts within
       // one step (6 or 12 evaluations with a rejected trial) and their end states within 1e-6.
       const bool blow_up = ref.status != Status::completed && ref.message.find("delta_hat") != std::string::npos;

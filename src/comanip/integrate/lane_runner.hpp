@@ -108,7 +108,7 @@ struct Lanes {
 
 /// g went from ga (nonzero) to gb across or onto its root (OdeintStepper::crosses).
 bool crosses(double ga, double gb) { return ga != 0 && (gb == 0 || __builtin_signbit(ga) != __builtin_signbit(gb)); }
-M crosses(V ga, V gb) { return mask(ga != 0) & (mask(gb == 0) | (((M)ga ^ (M)gb) < 0)); }
+COMANIP_LANE_FN M crosses(V ga, V gb) { return (ga != 0) & ((gb == 0) | (stdx::signbit(ga) != stdx::signbit(gb))); }
 
 /// to = from in the lanes of m (events and the model's values there).
 template <int ne, int na>
@@ -201,7 +201,7 @@ class Runner {
       }
       observe1(i, 0.0, x0);
       L_.index[l] = i;
-      L_.active[l] = -1;
+      L_.active[l] = true;
       L_.seg[l] = 0;
       L_.out_k[l] = 1;
       L_.final_emitted[l] = final_at_start_;
@@ -225,7 +225,7 @@ class Runner {
     L_.need_init[l] = L_.dt[l] <= 0 && p_.method == Method::dop853;  // set in start_pending()
     if (L_.dt[l] <= 0) L_.dt[l] = t_stop - t0 < 1e-4 ? t_stop - t0 : 1e-4;
     if (t_stop - t0 < L_.dt[l]) L_.dt[l] = t_stop - t0;
-    L_.need_start[l] = -1;
+    L_.need_start[l] = true;
   }
 
   void start_pending() {
@@ -251,7 +251,7 @@ class Runner {
   /// f = dx at their start: one more evaluation each.
   void initial_steps(const S& dx) {
     M m{};
-    for (int l = 0; l < W; ++l) m[l] = L_.need_init[l] ? -1 : 0;
+    for (int l = 0; l < W; ++l) m[l] = L_.need_init[l];
     if (!any(m)) return;
     V nf{}, nx{};
     for (int i = 0; i < N; ++i) {
@@ -298,7 +298,7 @@ class Runner {
         if (!L_.active[l] || L_.need_start[l]) continue;
         const double t = next_output(l);
         if (t <= L_.t_new[l] && t <= p_.stops[L_.seg[l]]) {
-          m[l] = -1;
+          m[l] = true;
           tk[l] = t;
         }
       }
@@ -451,7 +451,7 @@ class Runner {
       stage(t + h, L_.x, h, k, a, 6, x5, k7, nullptr, &g7);  // FSAL: k7 = f(t + h, x5), with the events there
     }
     V en{};
-    M fin = ~M{};
+    M fin = !M{};
     for (int i = 0; i < N; ++i) {
       const V err = h * (e1 * k1.v[i] + e3 * k3.v[i] + e4 * k4.v[i] + e5 * k5.v[i] + e6 * k6.v[i] + e7 * k7.v[i]);
       en = vmax(en, vabs(err) / (p_.atol + p_.rtol * vabs(L_.x.v[i])));
@@ -507,7 +507,7 @@ class Runner {
     stages<1, n_step_stages>(t, h, L_.x, k, ref);
     combine<n_step_stages>(L_.x, h, k, x8);
     V n5{}, n3{};
-    M fin = ~M{};
+    M fin = !M{};
     for (int i = 0; i < N; ++i) {
       V err5 = dop853::e5[0] * k[0].v[i], err3 = a[n_step_stages][0] * k[0].v[i];
       terms<Row::e5, 0, 1, n_step_stages>(err5, k, i);
@@ -525,10 +525,10 @@ class Runner {
     const M pass = fin & mask(en <= 1.0);  // the trials whose end point is evaluated
     G g12;
     m_.eval(vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
-    M kfin = ~M{};
+    M kfin = !M{};
     for (int i = 0; i < N; ++i) kfin &= is_finite(k[n_step_stages].v[i]);
     const M acc = pass & kfin & act;
-    fin &= ~pass | kfin;
+    fin &= !pass | kfin;
     // step-size rule of Dop853Method
     const V grow = sel(en < 0.5, vmin(vmax(0.9 / root8(vmax(en, splat(1e-10))), splat(1.0)), splat(5.0)), splat(1.0));
     const V shrink = sel(fin, h * vmin(vmax(0.9 / root8(en), splat(0.2)), splat(1.0)), 0.25 * h);
@@ -543,7 +543,7 @@ class Runner {
     const M ok = screened() ? screen(g0, t, h, radius_dop853(g0, t, h, k)) : M{};
     M crossed_end{};
     for (int i = 0; i < NE; ++i) crossed_end |= crosses(g0.v[i], L_.g.v[i]);
-    const M need = acc & (~ok | crossed_end | mask(L_.next_out < L_.t_new));
+    const M need = acc & (!ok | crossed_end | mask(L_.next_out < L_.t_new));
     if (any(need)) {
       stages<n_step_stages + 1, n_stages>(t, h, L_.x_old, k, ref);
       for (int i = 0; i < N; ++i) {
@@ -559,7 +559,7 @@ class Runner {
       }
     }
     L_.rhs_evals += sel(need, splat(3.0), V{});
-    L_.dense_skipped += sel(acc & ~need, splat(1.0), V{});
+    L_.dense_skipped += sel(acc & !need, splat(1.0), V{});
     settle(act, acc, fin, ok, g0, h, x8);
   }
 
@@ -661,7 +661,7 @@ class Runner {
     G gs[n_scan + 1];
     gs[n_scan] = L_.g;
     M crossed{};
-    const bool skip = screened() && !any(acc & ~ok);
+    const bool skip = screened() && !any(acc & !ok);
     if (skip) {
       for (int i = 0; i < NE; ++i) crossed |= crosses(g0.v[i], L_.g.v[i]);
     }
@@ -684,12 +684,12 @@ class Runner {
     }
 
     L_.steps += sel(acc, splat(1.0), V{});
-    if (skip) L_.skipped += sel(acc & ~crossed, splat(1.0), V{});
-    const M rejected = act & ~acc;
+    if (skip) L_.skipped += sel(acc & !crossed, splat(1.0), V{});
+    const M rejected = act & !acc;
     L_.failures += sel(rejected, splat(1.0), V{});
     // one lane at a time only where an event was crossed or a step underflowed
     const V dt_min = 1e-14 * vmax(vabs(L_.t_new), splat(1.0));
-    const M visit = (acc & crossed) | (rejected & ~mask(L_.dt > dt_min));
+    const M visit = (acc & crossed) | (rejected & !mask(L_.dt > dt_min));
     if (!any(visit)) return;
     for (int l = 0; l < W; ++l) {
       if (!visit[l]) continue;

@@ -6,9 +6,10 @@
 //   COMANIP_LANE_NS     the namespace of that TU's entry points (avx2, avx512)
 // Everything here is in an unnamed namespace inside comanip::batch::COMANIP_LANE_NS,
 // so no function is shared with code for another instruction set.
-//   V, M          a register of W doubles, a lane mask (all ones or zero per lane)
-//   splat, sel, vabs, vmin, vmax (one instruction each), vsqrt, vpow, is_finite, any
-//   vsincos       sin and cos of every lane (own polynomial; libmvec past 1e5)
+//   V, M, I       a register of W doubles (libstdc++'s std::experimental::simd), its
+//                 lane mask, the same bits as integers
+//   splat, sel, vabs, vmin, vmax (one instruction each), vsqrt, vpow (SLEEF), is_finite, any
+//   vsincos       sin and cos of every lane (own polynomial; SLEEF's past 1e5)
 //   near_sincos   sin and cos of a + d from those of a (|d| <= 1/16), else vsincos
 //   signal_at     a motion signal per lane at its time
 //   Vec<n>        n registers: a state, a stage, a box's half-widths
@@ -16,94 +17,88 @@
 #if !(defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__))
 #error "integrate/lane_simd.hpp needs AVX2 and FMA (include it only under that condition)"
 #endif
+#include <experimental/simd>
+// SLEEF 3.5 (libsleef-dev): vector pow, and sin and cos past vsincos' range, with
+// stated error bounds (the _u10 functions: 1.0 ulp), one function per ISA by name.
 #include <immintrin.h>
-// glibc's libmvec, AVX2 variants (x86-64 vector function ABI, <= 4 ulp): pow,
-// and sin and cos beyond the range of vsincos below.
-extern "C" __m256d _ZGVdN4v_sin(__m256d);
-extern "C" __m256d _ZGVdN4v_cos(__m256d);
-extern "C" __m256d _ZGVdN4vv_pow(__m256d, __m256d);
+#include <sleef.h>
 
 namespace comanip::batch::COMANIP_LANE_NS {
 namespace {
 
+namespace stdx = std::experimental;
 constexpr int W = COMANIP_LANE_WIDTH;  ///< lanes: doubles per register
-typedef double V __attribute__((vector_size(8 * W)));
-typedef long long M __attribute__((vector_size(8 * W)));  ///< lane mask: all ones or zero per lane
-/// A comparison's result as a mask (GCC and clang name its element type differently).
-template <class C>
-M mask(C c) {
-  return (M)c;
+/// A register of W doubles: libstdc++'s std::experimental::simd (Parallelism TS 2,
+/// GCC 12; clang 14 compiles it too) with the TU's native ABI (one __m256d, one
+/// __m512d). Its operations are always inlined, and its out-of-line templates (its
+/// sin, cos, pow: not used here) carry the TU's machine flags as a template argument
+/// (_MachineFlagsTemplate), so even those would not be shared between ISAs. The
+/// lanes' objects define no weak symbol at all (scripts/check-lane-symbols.sh).
+using V = stdx::simd<double, stdx::simd_abi::deduce_t<double, W>>;
+using M = V::mask_type;                      ///< a lane mask
+using I = stdx::rebind_simd_t<long long, V>;  ///< the same bits as integers (vsincos' quadrant)
+// The helpers are always inlined: out of line, a call costs more than their one or two
+// instructions (measured: vmin, vmax and sel were 27 % of a DOP853 trajectory's time).
+#define COMANIP_LANE_FN [[gnu::always_inline]] inline
+template <class To, class From>
+COMANIP_LANE_FN To bits(const From& x) {
+  return stdx::__proposed::simd_bit_cast<To>(x);
 }
+/// A comparison's result as a mask (the identity: comparisons of V give an M).
+COMANIP_LANE_FN M mask(M c) { return c; }
 
-V splat(double a) {
-  V r;
-  for (int l = 0; l < W; ++l) r[l] = a;
-  return r;
-}
-/// libmvec's 4-lane function f on every 4 lanes of x (and y).
-template <class F>
-V by4(F f, V x, V y = V{}) {
-  V r;
-  for (int j = 0; j < W; j += 4) {
-    __m256d a, b;
-    __builtin_memcpy(&a, reinterpret_cast<const double*>(&x) + j, sizeof a);
-    __builtin_memcpy(&b, reinterpret_cast<const double*>(&y) + j, sizeof b);
-    const __m256d c = f(a, b);
-    __builtin_memcpy(reinterpret_cast<double*>(&r) + j, &c, sizeof c);
-  }
-  return r;
-}
-V vsqrt(V x) {
-  return by4([](__m256d a, __m256d) { return _mm256_sqrt_pd(a); }, x);
-}
-#ifdef __AVX512F__
-extern "C" __m512d _ZGVeN8vv_pow(__m512d, __m512d);
-V vpow(V x, V y) { return (V)_ZGVeN8vv_pow((__m512d)x, (__m512d)y); }
+COMANIP_LANE_FN V splat(double a) { return V(a); }
+COMANIP_LANE_FN V vsqrt(V x) { return stdx::sqrt(x); }
+#if COMANIP_LANE_WIDTH == 8
+using Native = __m512d;  ///< V's intrinsic type, for SLEEF
+COMANIP_LANE_FN V sleef_pow(V x, V y) { return V(Sleef_powd8_u10avx512f(static_cast<Native>(x), static_cast<Native>(y))); }
+COMANIP_LANE_FN V sleef_sin(V x) { return V(Sleef_sind8_u10avx512f(static_cast<Native>(x))); }
+COMANIP_LANE_FN V sleef_cos(V x) { return V(Sleef_cosd8_u10avx512f(static_cast<Native>(x))); }
 #else
-V vpow(V x, V y) {
-  return by4([](__m256d a, __m256d b) { return _ZGVdN4vv_pow(a, b); }, x, y);
-}
+using Native = __m256d;
+COMANIP_LANE_FN V sleef_pow(V x, V y) { return V(Sleef_powd4_u10avx2(static_cast<Native>(x), static_cast<Native>(y))); }
+COMANIP_LANE_FN V sleef_sin(V x) { return V(Sleef_sind4_u10avx2(static_cast<Native>(x))); }
+COMANIP_LANE_FN V sleef_cos(V x) { return V(Sleef_cosd4_u10avx2(static_cast<Native>(x))); }
 #endif
-template <class C>
-V sel(C c, V a, V b) {
-  const M m = mask(c);
-  return (V)(((M)a & m) | ((M)b & ~m));
+/// pow per lane (SLEEF, <= 1.0 ulp; libstdc++'s simd pow calls scalar pow once per
+/// lane: DOPRI5's lanes 0.79x as fast, measured in bench/ensemble_bench).
+COMANIP_LANE_FN V vpow(V x, V y) { return sleef_pow(x, y); }
+/// a where c, else b.
+COMANIP_LANE_FN V sel(M c, V a, V b) {
+  stdx::where(c, b) = a;
+  return b;
 }
-V vabs(V x) { return (V)((M)x & (M{} + 0x7fffffffffffffffLL)); }
-/// std::min(a, b) and std::max(a, b) per lane (a where unordered), as one
-/// instruction: minpd(x, y) and maxpd(x, y) return y unless x < y (x > y).
+COMANIP_LANE_FN V vabs(V x) { return stdx::abs(x); }
+/// std::min(a, b) and std::max(a, b) per lane: b where b < a (b > a), else a (also where
+/// unordered), as one instruction: minpd(x, y) and maxpd(x, y) return y unless x < y (x > y).
+/// (stdx::min and max are compiled with finite-math-only, so their NaN lanes are unspecified;
+/// a blend of the comparison is two instructions: the lanes 10-14 % slower, measured.)
 #if COMANIP_LANE_WIDTH == 8
 // (the masked forms: GCC 12's unmasked ones warn of an uninitialized operand)
-V vmin(V a, V b) { return (V)_mm512_mask_min_pd((__m512d)a, 0xff, (__m512d)b, (__m512d)a); }
-V vmax(V a, V b) { return (V)_mm512_mask_max_pd((__m512d)a, 0xff, (__m512d)b, (__m512d)a); }
-#else
-V vmin(V a, V b) { return (V)_mm256_min_pd((__m256d)b, (__m256d)a); }
-V vmax(V a, V b) { return (V)_mm256_max_pd((__m256d)b, (__m256d)a); }
-#endif
-M is_finite(V x) { return mask(vabs(x) < splat(__builtin_inf())); }  // false for NaN and inf
-/// Some lane of m set (its sign bits, as masks are all ones or zero).
-bool any(M m) {
-#if COMANIP_LANE_WIDTH == 8 && defined(__AVX512DQ__)
-  return _mm512_movepi64_mask((__m512i)m) != 0;
-#elif COMANIP_LANE_WIDTH == 4
-  return _mm256_movemask_pd((__m256d)m) != 0;
-#else
-  for (int l = 0; l < W; ++l)
-    if (m[l]) return true;
-  return false;
-#endif
+COMANIP_LANE_FN V vmin(V a, V b) {
+  return V(_mm512_mask_min_pd(static_cast<Native>(a), 0xff, static_cast<Native>(b), static_cast<Native>(a)));
 }
+COMANIP_LANE_FN V vmax(V a, V b) {
+  return V(_mm512_mask_max_pd(static_cast<Native>(a), 0xff, static_cast<Native>(b), static_cast<Native>(a)));
+}
+#else
+COMANIP_LANE_FN V vmin(V a, V b) { return V(_mm256_min_pd(static_cast<Native>(b), static_cast<Native>(a))); }
+COMANIP_LANE_FN V vmax(V a, V b) { return V(_mm256_max_pd(static_cast<Native>(b), static_cast<Native>(a))); }
+#endif
+COMANIP_LANE_FN M is_finite(V x) { return vabs(x) < splat(__builtin_inf()); }  // false for NaN and inf
+/// Some lane of m set.
+COMANIP_LANE_FN bool any(M m) { return stdx::any_of(m); }
 
 /// sin and cos of every lane, |error| <= 1 ulp of 1 for |x| <= 1e5 (tests/integrate/batch_test.cpp).
 /// x = k pi/2 + r with |r| <= pi/4 (Cody-Waite in three parts, exact by FMA for
 /// |k| < 2^26), then Taylor polynomials to x^15 and x^16 on r (truncation
 /// < 7e-17 at pi/4) and the quadrant k mod 4. Lanes with |x| > 1e5 (no angle
-/// of this model; a diverging stage may produce one) take libmvec's values.
+/// of this model; a diverging stage may produce one) take SLEEF's (1.0 ulp).
 [[gnu::always_inline]] inline void vsincos(V x, V& s, V& c) {
   constexpr double two_over_pi = 0.6366197723675814, p1 = 1.5707963267948966, p2 = 6.123233995736766e-17,
                    p3 = -1.4973849048591698e-33, magic = 6755399441055744.0;  // 1.5 * 2^52
   const V kd = x * two_over_pi + magic;  // round to nearest: k sits in the low mantissa bits
-  const M q = (M)kd;
+  const I q = bits<I>(kd);
   const V k = kd - magic;
   V r = x - k * p1;  // contracted to FMAs
   r = r - k * p2;
@@ -126,15 +121,16 @@ bool any(M m) {
   pc = pc * r2 + 1.0 / 24.0;
   pc = pc * r2 - 0.5;
   const V cr = 1.0 + r2 * pc;
-  const M odd = (q & 1) != 0;
-  const V sin_abs = sel(odd, cr, sr), cos_abs = sel(odd, sr, cr);
-  const M sign_s = (q & 2) << 62, sign_c = ((q + 1) & 2) << 62;  // the sign bit where negated
-  s = (V)((M)sin_abs ^ sign_s);
-  c = (V)((M)cos_abs ^ sign_c);
-  const M big = mask(vabs(x) > 1e5);
+  const I odd = -(q & 1);  // all ones where k is odd
+  const I sr_bits = bits<I>(sr), cr_bits = bits<I>(cr);
+  const I sin_abs = (cr_bits & odd) | (sr_bits & ~odd), cos_abs = (sr_bits & odd) | (cr_bits & ~odd);
+  const I sign_s = (q & 2) << 62, sign_c = ((q + 1) & 2) << 62;  // the sign bit where negated
+  s = bits<V>(sin_abs ^ sign_s);
+  c = bits<V>(cos_abs ^ sign_c);
+  const M big = vabs(x) > 1e5;
   if (any(big)) {
-    s = sel(big, by4([](__m256d a, __m256d) { return _ZGVdN4v_sin(a); }, x), s);
-    c = sel(big, by4([](__m256d a, __m256d) { return _ZGVdN4v_cos(a); }, x), c);
+    s = sel(big, sleef_sin(x), s);
+    c = sel(big, sleef_cos(x), c);
   }
 }
 
@@ -150,7 +146,7 @@ bool any(M m) {
   const V cd1 = d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
   s = sa + (sa * cd1 + ca * sd);
   c = ca + (ca * cd1 - sa * sd);
-  const M far = ~mask(vabs(d) <= 0.0625);  // per lane, so that lanes never mix (and NaN takes the full path)
+  const M far = !(vabs(d) <= 0.0625);  // per lane, so that lanes never mix (and NaN takes the full path)
   if (any(far)) {
     V sf, cf;
     vsincos(x, sf, cf);

@@ -7,7 +7,7 @@
 // Per lane the algorithm of the scalar odeint or dop853 run (the same steps, evaluations,
 // output times and events); no event screen (every step scans its interior points).
 // The only arithmetic differences from the scalar run are the lanes' sin and cos (within
-// 1.1e-16 of libm), libmvec's pow in the step-size rule, FMA contraction, and det W by
+// 1.1e-16 of libm), SLEEF's pow in the step-size rule, FMA contraction, and det W by
 // minor expansion instead of Eigen's determinant (narm.hpp, internal_minor()).
 // This header is included by those kernels: declarations only (integrate/batch.hpp).
 #include "comanip/integrate/batch.hpp"

@@ -13,7 +13,7 @@
 // proof) shows that no event changes sign at them (the model's
 // screen; bit-identical results); DOP853's three dense-output stages are then
 // skipped too unless an output time falls inside the step. The only arithmetic
-// differences are the lanes' own sin/cos (within 1.1e-16 of libm), libmvec's pow
+// differences are the lanes' own sin/cos (within 1.1e-16 of libm), SLEEF's pow
 // and FMA contraction. Lanes never mix: a trajectory's numbers do not depend on
 // which lane it ran in or with which other starts, so results are the same for
 // any thread count or batch composition.
