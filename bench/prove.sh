@@ -15,20 +15,10 @@ out=${2:-out/bench-prove}
 repeat=${3:-3}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
-build() {  # SOURCE_DIR BUILD_DIR (BENCH_CMAKE_ARGS: more cmake arguments, e.g. a compiler launcher)
-  # shellcheck disable=SC2086
-  cmake -S "$1" -B "$2" -DCMAKE_BUILD_TYPE=Release -DCOMANIP_BUILD_TESTS=OFF -DCOMANIP_MPI=OFF \
-    -DCOMANIP_PYTHON=OFF ${BENCH_CMAKE_ARGS:-} >/dev/null
-  cmake --build "$2" -j"$(nproc)" --target comanip_cli >/dev/null
-}
-echo "bench: building $base" >&2
-rm -rf "$out/base-src"
-git -C "$top" worktree prune
-git -C "$top" worktree add --detach "$out/base-src" "$base" >/dev/null 2>&1
-build "$out/base-src" "$out/base-build"
-git -C "$top" worktree remove --force "$out/base-src"
+. "$top/bench/lib.sh"
+bench_build_base "$base" "$out" comanip_cli
 echo "bench: building the working tree" >&2
-build "$top" "$top/build-bench"
+bench_build "$top" "$top/build-bench" comanip_cli
 bins=("$out/base-build/bin/comanip" "$top/build-bench/bin/comanip")
 names=("$base" "HEAD")
 # The jobs: the Fig. 9 box of docs/prove.md section 3 (bisected twice, 150 s), and the

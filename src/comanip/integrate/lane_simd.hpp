@@ -32,8 +32,9 @@ constexpr int W = COMANIP_LANE_WIDTH;  ///< lanes: doubles per register
 /// GCC 12; clang 14 compiles it too) with the TU's native ABI (one __m256d, one
 /// __m512d). Its operations are always inlined, and its out-of-line templates (its
 /// sin, cos, pow: not used here) carry the TU's machine flags as a template argument
-/// (_MachineFlagsTemplate), so even those would not be shared between ISAs. The
-/// lanes' objects define no weak symbol at all (scripts/check-lane-symbols.sh).
+/// (_MachineFlagsTemplate), so even those are not shared between ISAs: GCC's lane
+/// objects define no weak symbol; clang at -O1 leaves one mask helper out of line,
+/// named with the flags, which scripts/check-lane-symbols.sh accepts.
 using V = stdx::simd<double, stdx::simd_abi::deduce_t<double, W>>;
 using M = V::mask_type;                      ///< a lane mask
 using I = stdx::rebind_simd_t<long long, V>;  ///< the same bits as integers (vsincos' quadrant)
@@ -63,11 +64,20 @@ COMANIP_LANE_FN V sleef_cos(V x) { return V(Sleef_cosd4_u10avx2(static_cast<Nati
 /// pow per lane (SLEEF, <= 1.0 ulp; libstdc++'s simd pow calls scalar pow once per
 /// lane: DOPRI5's lanes 0.79x as fast, measured in bench/ensemble_bench).
 COMANIP_LANE_FN V vpow(V x, V y) { return sleef_pow(x, y); }
-/// a where c, else b.
+/// a where c, else b. With AVX-512's mask registers, clang 14 compiles libstdc++ 12's
+/// where(c, b) = a to nothing (measured; GCC is right), so there one blend from the
+/// mask's bits (GCC: one masked move, as where).
+#if COMANIP_LANE_WIDTH == 8
+COMANIP_LANE_FN V sel(M c, V a, V b) {
+  const auto k = static_cast<__mmask8>(c.__to_bitset().to_ullong());
+  return V(_mm512_mask_blend_pd(k, static_cast<__m512d>(b), static_cast<__m512d>(a)));
+}
+#else
 COMANIP_LANE_FN V sel(M c, V a, V b) {
   stdx::where(c, b) = a;
   return b;
 }
+#endif
 COMANIP_LANE_FN V vabs(V x) { return stdx::abs(x); }
 /// std::min(a, b) and std::max(a, b) per lane: b where b < a (b > a), else a (also where
 /// unordered), as one instruction: minpd(x, y) and maxpd(x, y) return y unless x < y (x > y).
@@ -89,6 +99,19 @@ COMANIP_LANE_FN M is_finite(V x) { return vabs(x) < splat(__builtin_inf()); }  /
 /// Some lane of m set.
 COMANIP_LANE_FN bool any(M m) { return stdx::any_of(m); }
 
+/// c - a b with one rounding (an FMA). Written out where exactness needs it: GCC contracts
+/// a * b + c on simd after inlining its operators, clang only within one expression, so
+/// on simd clang does not contract at all.
+#if COMANIP_LANE_WIDTH == 8
+COMANIP_LANE_FN V fnmadd(V a, double b, V c) {
+  return V(_mm512_fnmadd_pd(static_cast<Native>(a), _mm512_set1_pd(b), static_cast<Native>(c)));
+}
+#else
+COMANIP_LANE_FN V fnmadd(V a, double b, V c) {
+  return V(_mm256_fnmadd_pd(static_cast<Native>(a), _mm256_set1_pd(b), static_cast<Native>(c)));
+}
+#endif
+
 /// sin and cos of every lane, |error| <= 1 ulp of 1 for |x| <= 1e5 (tests/integrate/batch_test.cpp).
 /// x = k pi/2 + r with |r| <= pi/4 (Cody-Waite in three parts, exact by FMA for
 /// |k| < 2^26), then Taylor polynomials to x^15 and x^16 on r (truncation
@@ -100,9 +123,9 @@ COMANIP_LANE_FN bool any(M m) { return stdx::any_of(m); }
   const V kd = x * two_over_pi + magic;  // round to nearest: k sits in the low mantissa bits
   const I q = bits<I>(kd);
   const V k = kd - magic;
-  V r = x - k * p1;  // contracted to FMAs
-  r = r - k * p2;
-  r = r - k * p3;
+  V r = fnmadd(k, p1, x);  // exact for |k| < 2^26 only as one FMA each
+  r = fnmadd(k, p2, r);
+  r = fnmadd(k, p3, r);
   const V r2 = r * r;
   V ps = splat(1.0 / 1307674368000.0);  // sin: r - r^3/3! + ... - r^15/15!
   ps = ps * r2 - 1.0 / 6227020800.0;
