@@ -18,7 +18,7 @@ enum class IvOp : int {
   div_c,       ///< a / c
   neg,         ///< -a
   select_ge,   ///< select(ge(t, c), a, b): a where t >= c, b where t < c, their hull where undecided
-  select_mask, ///< select(mask(t.lo >= c), a, b): a decided lane mask
+  select_mask, ///< select(t.lo >= c, a, b): a decided lane mask
   sin_near,    ///< sin_near(a.lo, a.hi): sin over x0 +- r from a.lo = sin x0, r = a.hi
   cos_near,    ///< cos_near(a.lo, a.hi)
   count

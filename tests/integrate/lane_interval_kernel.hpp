@@ -24,7 +24,7 @@ IV apply(IvOp op, const IV& a, const IV& b, const IV& t, double c) {
     case IvOp::div_c: return a / c;
     case IvOp::neg: return -a;
     case IvOp::select_ge: return select(ge(t, c), a, b);
-    case IvOp::select_mask: return select(mask(t.lo >= c), a, b);
+    case IvOp::select_mask: return select(t.lo >= c, a, b);
     case IvOp::sin_near: return sin_near(a.lo, a.hi);
     case IvOp::cos_near: return cos_near(a.lo, a.hi);
     case IvOp::count: break;

@@ -69,10 +69,10 @@ COMANIP_IVR IVT<R> widen(V lo, V hi) {
 /// max |a| per lane; infinite where a has a NaN endpoint.
 COMANIP_IV V mag(const IVT<R>& a) {
   const V m = vmax(vabs(a.lo), vabs(a.hi));
-  return sel(mask(a.lo == a.lo) & mask(a.hi == a.hi), m, splat(__builtin_inf()));
+  return sel((a.lo == a.lo) & (a.hi == a.hi), m, splat(__builtin_inf()));
 }
-COMANIP_IV M certainly_positive(const IVT<R>& a) { return mask(a.lo > 0); }
-COMANIP_IV M certainly_negative(const IVT<R>& a) { return mask(a.hi < 0); }
+COMANIP_IV M certainly_positive(const IVT<R>& a) { return a.lo > 0; }
+COMANIP_IV M certainly_negative(const IVT<R>& a) { return a.hi < 0; }
 /// Lanes where a's every point is nonzero.
 COMANIP_IV M excludes_zero(const IVT<R>& a) { return certainly_positive(a) | certainly_negative(a); }
 
@@ -93,7 +93,7 @@ COMANIP_IV IVT<R> operator*(const IVT<R>& a, double c) { return c * a; }
 COMANIP_IV IVT<R> operator*(const IVT<R>& a, const IVT<R>& b) {
   if (&a == &b) {  // the square of one variable
     const V p = a.lo * a.lo, q = a.hi * a.hi;
-    return widen<R>(sel(mask(a.lo > 0) | mask(a.hi < 0), vmin(p, q), V{}), vmax(p, q));
+    return widen<R>(sel((a.lo > 0) | (a.hi < 0), vmin(p, q), V{}), vmax(p, q));
   }
   const V p = a.lo * b.lo, q = a.lo * b.hi, r = a.hi * b.lo, s = a.hi * b.hi;
   return widen<R>(vmin(vmin(p, q), vmin(r, s)), vmax(vmax(p, q), vmax(r, s)));
@@ -125,8 +125,8 @@ COMANIP_IV IVT<R> select(const IM& c, const IVT<R>& a, const IVT<R>& b) {
 COMANIP_IV IVT<R> select(M c, const IVT<R>& a, const IVT<R>& b) { return sel(c, a, b); }
 
 /// a < c, a >= c over a's points.
-COMANIP_IV IM lt(const IVT<R>& a, double c) { return {mask(a.hi < c), mask(a.lo < c)}; }
-COMANIP_IV IM ge(const IVT<R>& a, double c) { return {mask(a.lo >= c), mask(a.hi >= c)}; }
+COMANIP_IV IM lt(const IVT<R>& a, double c) { return {a.hi < c, a.lo < c}; }
+COMANIP_IV IM ge(const IVT<R>& a, double c) { return {a.lo >= c, a.hi >= c}; }
 COMANIP_IVR IM operator&(const IM& a, const IM& b) { return {a.yes & b.yes, a.maybe & b.maybe}; }
 
 /// Absolute error allowed in a reference's sin and cos (the lanes' vsincos and

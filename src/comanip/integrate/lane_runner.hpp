@@ -150,7 +150,7 @@ class Runner {
         start_pending();
         emit_outputs();
         // service(l) changes only lanes whose step reached their target or step limit
-        const M due = mask(L_.t_new >= vmin(L_.next_out, L_.t_stop)) | mask(L_.steps >= static_cast<double>(p_.max_steps));
+        const M due = (L_.t_new >= vmin(L_.next_out, L_.t_stop)) | (L_.steps >= static_cast<double>(p_.max_steps));
         if (!any(due)) break;
         bool changed = false;
         for (int l = 0; l < W; ++l)
@@ -259,7 +259,7 @@ class Runner {
       nf = vmax(nf, vabs(dx.v[i] / sk));
       nx = vmax(nx, vabs(L_.x.v[i] / sk));
     }
-    const M rest = mask(nf <= 1e-5) | mask(nx <= 1e-5);
+    const M rest = (nf <= 1e-5) | (nx <= 1e-5);
     const V h0 = sel(rest, splat(1e-6), 0.01 * (nx / nf));
     S x1, dx1;
     for (int i = 0; i < N; ++i) x1.v[i] = L_.x.v[i] + h0 * dx.v[i];
@@ -291,7 +291,7 @@ class Runner {
   /// interpolate and evaluate those lanes there together, and observe.
   void emit_outputs() {
     for (;;) {
-      if (!any(mask(L_.next_out <= L_.t_new))) return;  // no lane has an output due
+      if (!any(L_.next_out <= L_.t_new)) return;  // no lane has an output due
       M m{};
       V tk = L_.t_new;
       for (int l = 0; l < W; ++l) {
@@ -305,7 +305,7 @@ class Runner {
       if (!any(m)) return;
       S x, unused;
       interpolate(tk, x);
-      for (int i = 0; i < N; ++i) x.v[i] = sel(mask(tk >= L_.t_new), L_.x.v[i], sel(mask(tk <= L_.t_old), L_.x_old.v[i], x.v[i]));
+      for (int i = 0; i < N; ++i) x.v[i] = sel(tk >= L_.t_new, L_.x.v[i], sel(tk <= L_.t_old, L_.x_old.v[i], x.v[i]));
       G g;
       // the model's values at t itself, as the observer's own model would (a step's value at
       // its time); a model without Observe values (n_aux = 0) needs no evaluation here
@@ -414,7 +414,7 @@ class Runner {
 
   void step_dopri5() {
     const V t = L_.t_new, room = L_.t_stop - t;
-    const M last = mask(L_.dt >= room);
+    const M last = L_.dt >= room;
     const V h = sel(last, room, L_.dt);
     const S& k1 = L_.dx;
     const Ref ref = reference();
@@ -459,7 +459,7 @@ class Runner {
     }
     fin &= is_finite(en);
     const M act = L_.active;
-    const M acc = fin & mask(en <= 1.0) & act;
+    const M acc = fin & (en <= 1.0) & act;
     // step-size rule of OdeintStepper::step
     const V grow = sel(en < 0.5, vmin(splat(5.0), 0.9 * vpow(vmax(en, splat(1e-10)), splat(-1.0 / 5))), splat(1.0));
     const V shrink = sel(fin, h * vmax(splat(0.2), 0.9 / vsqrt(vsqrt(en))), 0.25 * h);
@@ -499,7 +499,7 @@ class Runner {
   void step_dop853() {
     using namespace dop853;
     const V t = L_.t_new, room = L_.t_stop - t;
-    const M last = mask(L_.dt >= room);
+    const M last = L_.dt >= room;
     const V h = sel(last, room, L_.dt);
     S k[n_stages], x8;
     k[0] = L_.dx;
@@ -522,7 +522,7 @@ class Runner {
     const V en = sel(n5 > 0, vabs(h) * (n5 / vsqrt(1.0 + 0.01 * (q * q))), V{});
     fin &= is_finite(en);  // Dop853Method: x_new and e finite
     const M act = L_.active;
-    const M pass = fin & mask(en <= 1.0);  // the trials whose end point is evaluated
+    const M pass = fin & (en <= 1.0);  // the trials whose end point is evaluated
     G g12;
     m_.eval(vmin(t + h, L_.t_left), x8, k[n_step_stages], &g12);  // f(t + h, x_new): the next step's k_0
     M kfin = !M{};
@@ -543,7 +543,7 @@ class Runner {
     const M ok = screened() ? screen(g0, t, h, radius_dop853(g0, t, h, k)) : M{};
     M crossed_end{};
     for (int i = 0; i < NE; ++i) crossed_end |= crosses(g0.v[i], L_.g.v[i]);
-    const M need = acc & (!ok | crossed_end | mask(L_.next_out < L_.t_new));
+    const M need = acc & (!ok | crossed_end | (L_.next_out < L_.t_new));
     if (any(need)) {
       stages<n_step_stages + 1, n_stages>(t, h, L_.x_old, k, ref);
       for (int i = 0; i < N; ++i) {
@@ -689,7 +689,7 @@ class Runner {
     L_.failures += sel(rejected, splat(1.0), V{});
     // one lane at a time only where an event was crossed or a step underflowed
     const V dt_min = 1e-14 * vmax(vabs(L_.t_new), splat(1.0));
-    const M visit = (acc & crossed) | (rejected & !mask(L_.dt > dt_min));
+    const M visit = (acc & crossed) | (rejected & !(L_.dt > dt_min));
     if (!any(visit)) return;
     for (int l = 0; l < W; ++l) {
       if (!visit[l]) continue;

@@ -45,8 +45,6 @@ template <class To, class From>
 COMANIP_LANE_FN To bits(const From& x) {
   return stdx::__proposed::simd_bit_cast<To>(x);
 }
-/// A comparison's result as a mask (the identity: comparisons of V give an M).
-COMANIP_LANE_FN M mask(M c) { return c; }
 
 COMANIP_LANE_FN V splat(double a) { return V(a); }
 COMANIP_LANE_FN V vsqrt(V x) { return stdx::sqrt(x); }

@@ -78,7 +78,7 @@ inline L atan2(L y, L x) {
 }
 /// NArmAdaptation::active per lane.
 [[gnu::always_inline]] inline M law_active(const NArmAdaptation& a, const L& t) {
-  return a.enabled ? mask(t.v >= a.t_on) & mask(t.v < a.t_off) : M{};
+  return a.enabled ? (t.v >= a.t_on) & (t.v < a.t_off) : M{};
 }
 
 }  // namespace

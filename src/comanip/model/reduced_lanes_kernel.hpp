@@ -118,7 +118,7 @@ struct ReducedLanes {
     const V D = denominator(tr, fc);
     const auto over_D = NumberOps<V>::over(D);  // one 1/D for (24), (34) and (35)
     const V ps = psi(tr, e, fc, psi_variant, over_D);
-    const M on = p.adapt_enabled ? mask(t >= p.t_on) & mask(t < p.t_off) : M{};  // Adaptation::active per lane
+    const M on = p.adapt_enabled ? (t >= p.t_on) & (t < p.t_off) : M{};  // Adaptation::active per lane
     const ReducedRates<V> r = reduced_rates(x.v[0], x.v[1], x.v[2], ps, phid, p.delta, adapt, on);
     dx.v[0] = r.eps1;
     dx.v[1] = r.eps2;
@@ -182,7 +182,7 @@ struct ReducedLanes {
     b.e = reduced_errors(b.e1, b.e2, b.dh, b.phid, within<T>(g0.a[vo_at], h, p.v_o));
     b.D = denominator(b.tr, fc);
     b.over_D = NumberOps<T>::over(b.D);
-    b.on = p.adapt_enabled ? mask(t >= p.t_on) & mask(t < p.t_off) : M{};  // Adaptation::active per lane
+    b.on = p.adapt_enabled ? (t >= p.t_on) & (t < p.t_off) : M{};  // Adaptation::active per lane
     return b;
   }
 
