@@ -3,9 +3,10 @@
 
 Usage: bench/compare.py BASE_NAME BASE_JSON HEAD_JSON [HEAD_JSON...]
 Prints CSV: benchmark, BASE's time and HEAD's (the median of each benchmark's
-repetitions; with two HEAD runs, before and after the baseline's, the faster
-median, and the same for the baseline), the ratio BASE / HEAD (> 1: HEAD faster)
-and the unit. Benchmarks present in only one binary are skipped.
+repetitions; with two HEAD runs, before and after the baseline's, the slower of
+HEAD's medians, so that HEAD is not favoured by a second draw), the ratio
+BASE / HEAD (> 1: HEAD faster) and the unit. Benchmarks present in only one
+binary are skipped.
 """
 import json
 import statistics
@@ -33,7 +34,7 @@ def main():
         th = [h[bench][1] for h in heads if bench in h]
         if not th:
             continue
-        print(f"{bench},{tb:.4g},{min(th):.4g},{tb / min(th):.3f},{unit}")
+        print(f"{bench},{tb:.4g},{max(th):.4g},{tb / max(th):.3f},{unit}")
 
 
 if __name__ == "__main__":
