@@ -144,7 +144,7 @@ void trajectory_lanes(benchmark::State& st) {
 BENCHMARK(trajectory_lanes<Backend::odeint>)->Name("trajectory/lanes")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(trajectory_lanes<Backend::dop853>)->Name("trajectory/lanes_dop853")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(trajectory<CvodeStepper<ReducedModel>>)->Name("trajectory/cvode")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
-BENCHMARK(trajectory<OdeintStepper<ReducedModel>>)->Name("trajectory/odeint")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(trajectory<Dopri5Stepper<ReducedModel>>)->Name("trajectory/odeint")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(trajectory<Dop853Stepper<ReducedModel>>)->Name("trajectory/dop853")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 
 // The sweep's samples: 1024 Sobol' starts around the fig8 start, integrated to
@@ -241,7 +241,7 @@ void bare_lanes(benchmark::State& st) {
 BENCHMARK(bare_lanes<Backend::odeint>)->Name("bare/lanes")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(bare_lanes<Backend::dop853>)->Name("bare/lanes_dop853")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(bare<CvodeStepper<ReducedModel>>)->Name("bare/cvode")->ArgName("dense")->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(bare<OdeintStepper<ReducedModel>>)->Name("bare/odeint")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(bare<Dopri5Stepper<ReducedModel>>)->Name("bare/odeint")->ArgName("dense")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(bare<Dop853Stepper<ReducedModel>>)->Name("bare/dop853")->ArgName("dense")->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -14,7 +14,7 @@ set_target_properties(comanip PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAM
 target_compile_options(comanip PRIVATE $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
 target_compile_features(comanip PUBLIC cxx_std_20)
 target_link_libraries(comanip
-  PUBLIC Eigen3::Eigen Boost::headers fmt::fmt
+  PUBLIC Eigen3::Eigen fmt::fmt
          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunnonlinsolfixedpoint_shared
   PRIVATE tomlplusplus::tomlplusplus NLopt::nlopt OpenMP::OpenMP_CXX comanip_mpfi $<BUILD_INTERFACE:comanip_warnings>)

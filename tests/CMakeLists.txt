@@ -17,7 +17,7 @@ function(comanip_test name)
   endif()
   # Headers every test file pays for, parsed once per executable instead of once per file
   # (docs/performance.md, "Build time"): GoogleTest, Eigen, fmt and the integrators
-  # (Boost.Odeint, CVODE, DOP853) behind integrate.hpp.
+  # (CVODE, Dormand-Prince, DOP853) behind integrate.hpp.
   target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <fmt/format.h>
                             "${PROJECT_SOURCE_DIR}/src/comanip/integrate/integrate.hpp")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
@@ -85,6 +85,8 @@ add_library(lane_problems OBJECT integrate/lane_problems_avx2.cpp integrate/lane
 target_link_libraries(lane_problems PRIVATE comanip::comanip comanip_warnings)
 target_include_directories(lane_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(integrate_tests PRIVATE lane_problems)
+# Boost.Odeint: the second Dormand-Prince 5(4) that integrate/dopri5_test.cpp holds rk.hpp's against.
+target_link_libraries(integrate_tests PRIVATE Boost::headers)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(integrate/lane_problems_avx2.cpp integrate/lane_interval_avx2.cpp PROPERTIES
                               COMPILE_OPTIONS "${COMANIP_AVX2_FLAGS}")

@@ -306,7 +306,7 @@ TEST(Lanes, CustomSignalsStayScalar) {
 }
 
 // A start that is not finite ends at once; a step limit ends a lane at its
-// max_steps-th step, as OdeintStepper's; the other lanes are not disturbed.
+// max_steps-th step, as Dopri5Stepper's; the other lanes are not disturbed.
 TEST_P(LaneMethod, BadStartsAndStepLimitsEndOnlyTheirLane) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   Config c = scenario("fig8");

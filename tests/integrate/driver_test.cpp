@@ -53,7 +53,7 @@ void with_stepper(Backend b, const IntegratorOptions& o, F f) {
     RecordingStepper<CvodeStepper<ReducedModel>> st{CvodeStepper<ReducedModel>(o), {}};
     f(st);
   } else {
-    RecordingStepper<OdeintStepper<ReducedModel>> st{OdeintStepper<ReducedModel>(o), {}};
+    RecordingStepper<Dopri5Stepper<ReducedModel>> st{Dopri5Stepper<ReducedModel>(o), {}};
     f(st);
   }
 }
@@ -162,7 +162,7 @@ struct ReuseCase {
 };
 
 TEST(Reuse, CvodeStepperGivesBitIdenticalRuns) { ReuseCase<CvodeStepper<ReducedModel>>::check(); }
-TEST(Reuse, OdeintStepperGivesBitIdenticalRuns) { ReuseCase<OdeintStepper<ReducedModel>>::check(); }
+TEST(Reuse, Dopri5StepperGivesBitIdenticalRuns) { ReuseCase<Dopri5Stepper<ReducedModel>>::check(); }
 
 TEST(Reuse, RepeatedRunsAreDeterministic) {
   const Config c = scenario("fig8");

@@ -197,15 +197,17 @@ Tally expect_lanes_are_scalar_runs(const std::string& scenario_name, Backend b, 
       EXPECT_EQ(e.status, ref.status) << where << ": " << ref.message << " / " << e.message;
       // A run that ends at delta_hat_i = 0 approaches a finite-time blow-up (d_hat_i -> inf, rates
       // ~ 1 / delta_hat): there the flow amplifies a perturbation without bound, the steps shrink,
-      // and a last-bit difference may cost one step more or less at the very end (odeint's 5(4),
-      // measured with the lanes' pow from SLEEF: 1 of its ~150 steps, in 16 of the 88 odeint runs
-      // of these tests (both kernels), all at a blow-up; DOP853: none). Such runs must
-      // agree in their samples before the end, the event, and its time; their step counts within
-      // one step (6 or 12 evaluations with a rejected trial) and their end states within 1e-6.
+      // and a last-bit difference may cost a step more or less at the very end (Dormand-Prince
+      // 5(4), whose step-size rule takes e^(-1/5) from libm's pow in the scalar run and SLEEF's in
+      // the lanes; measured with rk.hpp's method on both sides: 10 of the 88 Dormand-Prince runs
+      // of these tests (both kernels) off, all at a blow-up, 8 by one step and 2 (narm-triangle
+      // start 9, both kernels) by two, of ~150; DOP853: none). Such runs must agree in their
+      // samples before the end, the event, and its time; their step counts within two steps (12
+      // or 24 evaluations with rejected trials) and their end states within 1e-6.
       const bool blow_up = ref.status != Status::completed && ref.message.find("delta_hat") != std::string::npos;
       if (blow_up) {
-        EXPECT_LE(std::abs(l.o.steps - ref.stats.steps), 1) << where;
-        EXPECT_LE(std::abs(l.o.rhs_evals - ref.stats.rhs_evals), 12) << where;
+        EXPECT_LE(std::abs(l.o.steps - ref.stats.steps), 2) << where;
+        EXPECT_LE(std::abs(l.o.rhs_evals - ref.stats.rhs_evals), 24) << where;
         tally.steps_off += l.o.steps != ref.stats.steps;
       } else {
         EXPECT_EQ(l.o.steps, ref.stats.steps) << where;
@@ -254,7 +256,7 @@ class NArmLanes : public ::testing::TestWithParam<Backend> {};
 TEST_P(NArmLanes, TwoArmsAreTheScalarRuns) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<2>("narm-fig8", GetParam(), 20.0, 1);
-  std::printf("[ measured ] %s N = 2: %d runs (%d completed, %d events, %d one step off at a blow-up), worst state "
+  std::printf("[ measured ] %s N = 2: %d runs (%d completed, %d events, %d steps off at a blow-up), worst state "
               "difference %.3g of the rounding bound without growth\n",
               to_string(GetParam()), t.runs, t.completed, t.events, t.steps_off, t.worst);
 }
@@ -262,7 +264,7 @@ TEST_P(NArmLanes, TwoArmsAreTheScalarRuns) {
 TEST_P(NArmLanes, ThreeArmsAreTheScalarRuns) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<3>("narm-triangle", GetParam(), 20.0, 1);
-  std::printf("[ measured ] %s N = 3: %d runs (%d completed, %d events, %d one step off), worst %.3g\n",
+  std::printf("[ measured ] %s N = 3: %d runs (%d completed, %d events, %d steps off), worst %.3g\n",
               to_string(GetParam()), t.runs,
               t.completed, t.events, t.steps_off, t.worst);
   EXPECT_GT(t.completed, 0);
@@ -272,7 +274,7 @@ TEST_P(NArmLanes, ThreeArmsAreTheScalarRuns) {
 TEST_P(NArmLanes, ThreeArmsWithALoadAreTheScalarRuns) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<3>("narm-load", GetParam(), 20.0, 1);
-  std::printf("[ measured ] %s N = 3 with load: %d runs (%d completed, %d events, %d one step off), worst %.3g\n",
+  std::printf("[ measured ] %s N = 3 with load: %d runs (%d completed, %d events, %d steps off), worst %.3g\n",
               to_string(GetParam()),
               t.runs, t.completed, t.events, t.steps_off, t.worst);
 }
@@ -280,7 +282,7 @@ TEST_P(NArmLanes, ThreeArmsWithALoadAreTheScalarRuns) {
 TEST_P(NArmLanes, FourArmsAreTheScalarRuns) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA, or the N-arm kernels are not built";
   const Tally t = expect_lanes_are_scalar_runs<4>("narm-square", GetParam(), 20.0, 1);
-  std::printf("[ measured ] %s N = 4: %d runs (%d completed, %d events, %d one step off), worst %.3g\n",
+  std::printf("[ measured ] %s N = 4: %d runs (%d completed, %d events, %d steps off), worst %.3g\n",
               to_string(GetParam()), t.runs,
               t.completed, t.events, t.steps_off, t.worst);
 }

@@ -268,7 +268,7 @@ struct RoaClassifier::Impl {
   CertifiedSet cert;
   RoaModel model;
   std::optional<CvodeStepper<RoaModel>> cvode;
-  std::optional<OdeintStepper<RoaModel>> odeint;
+  std::optional<Dopri5Stepper<RoaModel>> odeint;
   std::optional<Dop853Stepper<RoaModel>> dop853;
   Impl(const ModelParams& pp, const IntegratorOptions& o, const RoaSpec& s, const CertifiedSet& c)
       : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0, s.ideal_sensing) {

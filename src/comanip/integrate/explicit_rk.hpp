@@ -1,6 +1,7 @@
 #pragma once
-// The step driver of the explicit Runge-Kutta backends (odeint.hpp: Boost.Odeint's
-// Dormand-Prince 5(4); dop853.hpp: DOP853), one algorithm for both:
+// The step driver of the explicit Runge-Kutta backends (dopri5.hpp: Dormand-Prince
+// 5(4); dop853.hpp: DOP853), one algorithm for both, with the rules of rk.hpp
+// (rk::Rules, rk::EventScan: the SIMD lanes' driver uses the same):
 //   - the error test is max_i |err_i| / (atol + rtol |x_i|) <= 1 (x at the step's
 //     start) with the method's error estimate; the step size then grows by
 //     Method::grow(e) or shrinks by Method::shrink(e), and by 1/4 after a
@@ -31,12 +32,15 @@
 #include <limits>
 #include <string>
 
-#include "comanip/integrate/illinois.hpp"
 #include "comanip/integrate/messages.hpp"
 #include "comanip/integrate/options.hpp"
+#include "comanip/integrate/rk.hpp"
 #include "comanip/integrate/stepper.hpp"
 
 namespace comanip {
+
+/// The one-trajectory backends' number type for rk.hpp.
+using ScalarOps = rk::DoubleOps<void>;
 
 /// A trial step's scaled error (<= 1: acceptable) and whether everything it computed is finite.
 struct RkAttempt {
@@ -89,30 +93,20 @@ class RkStepper {
       // Sign changes of g across the step, checked at n_scan interior points of
       // the interpolant too, so that a shallow dip through a root within one
       // long step (a grazing trajectory) is not missed.
-      double ta = t_old_;
-      std::array<double, Model::n_events> ga = g_new_, gb{};
+      const std::array<double, Model::n_events> g_old = g_new_;
       events_at(t_new_, x_new_, g_new_);
-      double t_root = std::numeric_limits<double>::infinity();
-      for (int k = 1; k <= n_scan + 1; ++k) {
-        const double tb = k == n_scan + 1 ? t_new_ : t_old_ + (t_new_ - t_old_) * k / (n_scan + 1);
-        if (k == n_scan + 1) gb = g_new_;
-        else g_all_at(tb, gb);
-        for (int i = 0; i < Model::n_events; ++i) {
-          if (crosses(ga[i], gb[i]))
-            t_root = std::min(t_root, locate(i, ta, tb, ga[i], gb[i]));
+      auto at_point = [&](int k, double tb, double* g) {
+        if (k == Scan::n_scan + 1) {
+          for (int i = 0; i < Model::n_events; ++i) g[i] = g_new_[static_cast<std::size_t>(i)];
+        } else {
+          g_all_at(tb, g);
         }
-        if (std::isfinite(t_root)) break;
-        ta = tb;
-        ga = gb;
-      }
-      if (std::isfinite(t_root)) {
+      };
+      auto at = [&](double tc, double* g) { g_all_at(tc, g); };
+      double t_root = 0;
+      if (Scan::step(t_old_, t_new_, g_old.data(), at_point, at, t_root, a.fired.data())) {
         t = t_root;
         interpolate(t, x);
-        std::array<double, Model::n_events> g{};
-        events_at(t, x, g);
-        const double tol = 1e-9;
-        for (int i = 0; i < Model::n_events; ++i)
-          a.fired[i] = crosses(ga[i], g[i]) || (ga[i] != 0 && std::abs(g[i]) <= tol);
         a.kind = Advance<Model>::event;
         return a;
       }
@@ -140,12 +134,13 @@ class RkStepper {
   /// accepted state stays in x_new_.
   StepResult step() {
     for (;;) {
-      const double room = t_stop_ - t_new_;
-      const bool last = dt_ >= room;
-      const double dt = last ? room : dt_;
+      bool last = false;
+      const double dt = R::trial(dt_, t_stop_ - t_new_, last);
       State x_try, dx_try;
       const RkAttempt a = method_.attempt(sys(), t_new_, x_new_, dx_new_, dt, x_try, dx_try, opt_);
-      if (a.finite && a.error <= 1.0) {
+      const bool accepted = a.finite && a.error <= 1.0;
+      dt_ = R::next_step(accepted, a.finite, dt_, dt, method_.grow(a.error), method_.shrink(a.error));
+      if (accepted) {
         ++stats_.steps;
         x_old_ = x_new_;
         dx_old_ = dx_new_;
@@ -153,15 +148,12 @@ class RkStepper {
         x_new_ = x_try;
         dx_new_ = dx_try;
         t_new_ = last ? t_stop_ : t_old_ + dt;
-        dt_ = std::max(dt_, dt) * method_.grow(a.error);  // a short last step does not shrink the next segment's
         return StepResult::accepted;
       }
       ++stats_.error_test_failures;
-      dt_ = a.finite ? dt * method_.shrink(a.error) : 0.25 * dt;
-      const double dt_min = 1e-14 * std::max(1.0, std::abs(t_new_));
-      if (!(dt_ > dt_min)) {
-        const double reach = 100 * dt_min;  // the tangent's reach: 100 of the smallest steps
-        if (crossed_within(dt, x_try) || crossed_within(reach, x_new_ + reach * dx_new_))
+      if (!(dt_ > R::min_step(t_new_))) {
+        auto crossed = [this](double h, const State& x_end) { return crossed_within(h, x_end); };
+        if (Scan::template root_at_underflow<Model::dim>(crossed, t_new_, dt, x_try, x_new_, dx_new_))
           return StepResult::event_underflow;
         return a.finite ? StepResult::underflow : StepResult::non_finite;
       }
@@ -173,9 +165,6 @@ class RkStepper {
     return [this](double t, const State& x, State& dx) { call(x, dx, t); };
   }
 
-  /// g went from ga (nonzero) to gb across or onto its root.
-  static bool crosses(double ga, double gb) { return ga != 0 && (gb == 0 || std::signbit(ga) != std::signbit(gb)); }
-
   /// Does the state x_end at t_new_ + dt lie across an event's root from x_new_?
   /// Sets trial_crossed_ to the events that do.
   bool crossed_within(double dt, const State& x_end) {
@@ -184,7 +173,7 @@ class RkStepper {
     events_at(t_new_ + dt, x_end, g);
     bool any = false;
     for (int i = 0; i < Model::n_events; ++i) {
-      trial_crossed_[i] = std::isfinite(g[i]) && crosses(g_new_[i], g[i]);
+      trial_crossed_[i] = std::isfinite(g[i]) && R::crosses(g_new_[i], g[i]);
       any = any || trial_crossed_[i];
     }
     return any;
@@ -200,20 +189,13 @@ class RkStepper {
     }
   }
 
-  void g_all_at(double t, std::array<double, Model::n_events>& g) {
+  /// The events on the last step's interpolant at t.
+  void g_all_at(double t, double* g) {
     State x;
     interpolate(t, x);
-    events_at(t, x, g);
-  }
-
-  /// Root of event i in (a, b], where g_i(a) = ga and g_i(b) = gb differ in sign,
-  /// by the Illinois method on the interpolant.
-  double locate(int i, double a, double b, double ga, double gb) {
-    return illinois(a, b, ga, gb, [&](double c) {
-      std::array<double, Model::n_events> g{};
-      g_all_at(c, g);
-      return g[static_cast<std::size_t>(i)];
-    });
+    std::array<double, Model::n_events> ga{};
+    events_at(t, x, ga);
+    for (int i = 0; i < Model::n_events; ++i) g[i] = ga[static_cast<std::size_t>(i)];
   }
 
   Advance<Model> fail(Advance<Model>& a, Status s, std::string msg, State& x, double& t) {
@@ -225,7 +207,8 @@ class RkStepper {
     return a;
   }
 
-  static constexpr int n_scan = 3;  ///< interior points per step where the events are checked
+  using R = rk::Rules<ScalarOps>;
+  using Scan = rk::EventScan<ScalarOps, Model::n_events>;
   IntegratorOptions opt_;
   Method method_;
   const Model* model_ = nullptr;

@@ -13,7 +13,7 @@
 #include "comanip/integrate/cvode.hpp"
 #include "comanip/integrate/dop853.hpp"
 #include "comanip/integrate/messages.hpp"
-#include "comanip/integrate/odeint.hpp"
+#include "comanip/integrate/dopri5.hpp"
 #include "comanip/integrate/options.hpp"
 #include "comanip/integrate/result.hpp"
 
@@ -30,7 +30,7 @@ Status event_status(const std::array<bool, Model::n_events>& fired) {
   }
 }
 
-/// Runs model from (0, x0) with a reusable stepper (CvodeStepper, OdeintStepper, Dop853Stepper).
+/// Runs model from (0, x0) with a reusable stepper (CvodeStepper, Dopri5Stepper, Dop853Stepper).
 template <class Model, class Stepper, class Observer>
 RunResult<Model::dim> run(const Model& model, Stepper& stepper, const typename Model::State& x0,
                           const IntegratorOptions& opt, Observer&& observe) {
@@ -109,7 +109,7 @@ RunResult<Model::dim> integrate(const Model& model, const typename Model::State&
     Dop853Stepper<Model> s(opt);
     return run(model, s, x0, opt, observe);
   }
-  OdeintStepper<Model> s(opt);
+  Dopri5Stepper<Model> s(opt);
   return run(model, s, x0, opt, observe);
 }
 

@@ -196,6 +196,8 @@ template <class Spec>
 template <int n>
 struct Vec {
   V v[n];
+  COMANIP_LANE_FN V& operator[](int i) { return v[i]; }
+  COMANIP_LANE_FN const V& operator[](int i) const { return v[i]; }
 };
 
 /// A model's ne event values at a point (v) and na values it keeps with them (a:

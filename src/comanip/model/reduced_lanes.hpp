@@ -3,7 +3,7 @@
 // in the SIMD lanes of integrate/batch.hpp: cos eps1, cos eps2, delta_hat,
 // f while adapting (1 with ideal sensing), V_w - c* while adapting (1 if c* <= 0).
 //
-// Per lane this is the algorithm of OdeintStepper or Dop853Stepper driven by
+// Per lane this is the algorithm of Dopri5Stepper or Dop853Stepper driven by
 // run() (explicit_rk.hpp, odeint.hpp, dop853.hpp, integrate.hpp), written over
 // lanes in integrate/lane_runner.hpp: the same tableau, error test, step-size
 // rule, dense output, breakpoint restarts, output grid, event scan at the
