@@ -61,7 +61,11 @@ class Dop853Method {
                    const State&, State& x) {
     if (!dense_ready_) {
       Rk::dense_stages(stage(f), t_old, h_, x_old, k_);
-      Rk::dense_coefficients(h_, x_old, x_new, k_, r_);
+      for (int i = 0; i < N; ++i) {
+        double r[7];
+        Rk::dense_coefficients(h_, x_old, x_new, k_, i, r);
+        for (int q = 0; q < 7; ++q) r_[q][i] = r[q];
+      }
       dense_ready_ = true;
     }
     Rk::dense((t - t_old) / h_, x_old, r_, x);

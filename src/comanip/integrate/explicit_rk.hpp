@@ -139,7 +139,8 @@ class RkStepper {
       State x_try, dx_try;
       const RkAttempt a = method_.attempt(sys(), t_new_, x_new_, dx_new_, dt, x_try, dx_try, opt_);
       const bool accepted = a.finite && a.error <= 1.0;
-      dt_ = R::next_step(accepted, a.finite, dt_, dt, method_.grow(a.error), method_.shrink(a.error));
+      dt_ = R::next_step(accepted, a.finite, dt_, dt, [&] { return method_.grow(a.error); },
+                         [&] { return method_.shrink(a.error); });
       if (accepted) {
         ++stats_.steps;
         x_old_ = x_new_;

@@ -50,6 +50,10 @@ struct VOps {
   using T = V;
   using Mask = M;
   COMANIP_LANE_FN static V sel(M c, V a, V b) { return COMANIP_LANE_NS::sel(c, a, b); }
+  template <class A, class B>
+  COMANIP_LANE_FN static V select(M c, A&& a, B&& b) {
+    return COMANIP_LANE_NS::sel(c, a(), b());
+  }
   COMANIP_LANE_FN static V min(V a, V b) { return vmin(a, b); }
   COMANIP_LANE_FN static V max(V a, V b) { return vmax(a, b); }
   COMANIP_LANE_FN static V abs(V x) { return vabs(x); }
@@ -385,7 +389,7 @@ class Runner {
     const V en = D5::attempt(f, t, h, L_.x, k, x5, fin, p_.atol, p_.rtol);
     const M act = L_.active;
     const M acc = fin & (en <= 1.0) & act;
-    const V dt_next = Rules::next_step(acc, fin, L_.dt, h, D5::grow(en), D5::shrink(en));
+    const V dt_next = Rules::next_step(acc, fin, L_.dt, h, [&] { return D5::grow(en); }, [&] { return D5::shrink(en); });
     const G g0 = L_.g;
     for (int i = 0; i < N; ++i) {
       L_.k3.v[i] = sel(acc, k[2].v[i], L_.k3.v[i]);
@@ -435,7 +439,7 @@ class Runner {
     for (int i = 0; i < N; ++i) kfin &= is_finite(k[n_step_stages].v[i]);
     const M acc = pass & kfin & act;
     fin &= !pass | kfin;
-    const V dt_next = Rules::next_step(acc, fin, L_.dt, h, D8::grow(en), D8::shrink(en));
+    const V dt_next = Rules::next_step(acc, fin, L_.dt, h, [&] { return D8::grow(en); }, [&] { return D8::shrink(en); });
     const G g0 = L_.g;
     commit(act, acc, last, t, h, x8, k[n_step_stages], g12, dt_next);
     L_.rhs_evals += sel(act, sel(pass, splat(12.0), splat(11.0)), V{});
@@ -449,10 +453,11 @@ class Runner {
     const M need = acc & (!ok | crossed_end | (L_.next_out < L_.t_new));
     if (any(need)) {
       D8::dense_stages(f, t, h, L_.x_old, k);
-      S r[7];
-      D8::dense_coefficients(h, L_.x_old, x8, k, r);
-      for (int q = 0; q < 7; ++q)
-        for (int i = 0; i < N; ++i) L_.r[q].v[i] = sel(acc, r[q].v[i], L_.r[q].v[i]);
+      for (int i = 0; i < N; ++i) {
+        V r[7];
+        D8::dense_coefficients(h, L_.x_old, x8, k, i, r);
+        for (int q = 0; q < 7; ++q) L_.r[q].v[i] = sel(acc, r[q], L_.r[q].v[i]);
+      }
     }
     L_.rhs_evals += sel(need, splat(3.0), V{});
     L_.dense_skipped += sel(acc & !need, splat(1.0), V{});

@@ -25,6 +25,8 @@
 // The number type comes with its operations as a policy Ops:
 //   using T = ...; using Mask = ...;       a number (double, a register), its condition (bool, a lane mask)
 //   static T sel(Mask c, T a, T b)         a where c, else b (both evaluated)
+//   static T select(Mask c, A a, B b)      a() where c, else b(): for a bool only the taken
+//                                          callable runs (as NumberOps<T>::select), for lanes both
 //   static T min(T a, T b), max(T a, T b)  std::min / std::max: b where b < a (b > a), else a
 //   static T abs(T), sqrt(T), pow(T, T);   static Mask finite(T), signbit(T)
 // States are indexable (x[i], i < N: Eigen's vectors, the lanes' Vec<N>, double[N]).
@@ -47,6 +49,11 @@ struct DoubleOps {
   using T = double;
   using Mask = bool;
   [[gnu::always_inline]] static double sel(bool c, double a, double b) { return c ? a : b; }
+  template <class A, class B>
+  [[gnu::always_inline]] static double select(bool c, A&& a, B&& b) {
+    if (c) return a();
+    return b();
+  }
   [[gnu::always_inline]] static double min(double a, double b) { return b < a ? b : a; }
   [[gnu::always_inline]] static double max(double a, double b) { return a < b ? b : a; }
   [[gnu::always_inline]] static double abs(double x) { return __builtin_fabs(x); }
@@ -80,11 +87,14 @@ struct Rules {
     return Ops::sel(last, room, dt);
   }
   /// The step size after a trial of size h from step size dt (accepted: acc;
-  /// everything finite: fin) with the method's factors: an accepted trial grows
-  /// from the larger of dt and h (a short last step does not shrink the next
-  /// segment's), a rejected one shrinks h, by 1/4 if it was not finite.
-  [[gnu::always_inline]] static T next_step(Mask acc, Mask fin, T dt, T h, T grow, T shrink) {
-    return Ops::sel(acc, Ops::max(dt, h) * grow, Ops::sel(fin, h * shrink, 0.25 * h));
+  /// everything finite: fin) with the method's factors grow() and shrink(): an
+  /// accepted trial grows from the larger of dt and h (a short last step does not
+  /// shrink the next segment's), a rejected one shrinks h, by 1/4 if it was not finite.
+  template <class Grow, class Shrink>
+  [[gnu::always_inline]] static T next_step(Mask acc, Mask fin, T dt, T h, Grow&& grow, Shrink&& shrink) {
+    return Ops::select(
+        acc, [&] { return T(Ops::max(dt, h) * grow()); },
+        [&] { return Ops::select(fin, [&] { return T(h * shrink()); }, [&] { return T(0.25 * h); }); });
   }
   /// The interior scan point k (1..n_scan) of the step [t_old, t_new], or its end (k = n_scan + 1).
   [[gnu::always_inline]] static T scan_point(T t_old, T t_new, int k) {
@@ -227,7 +237,8 @@ struct Dopri5 {
   }
 
   [[gnu::always_inline]] static T grow(T e) {
-    return Ops::sel(e < 0.5, Ops::min(T(5.0), 0.9 * Ops::pow(Ops::max(e, T(1e-10)), T(-1.0 / 5))), T(1.0));
+    return Ops::select(
+        e < 0.5, [&] { return Ops::min(T(5.0), 0.9 * Ops::pow(Ops::max(e, T(1e-10)), T(-1.0 / 5))); }, [] { return T(1.0); });
   }
   /// 0.9 e^(-1/4) as two square roots (correctly rounded, the same on every number type).
   [[gnu::always_inline]] static T shrink(T e) { return Ops::max(T(0.2), 0.9 / Ops::sqrt(Ops::sqrt(e))); }
@@ -344,7 +355,9 @@ struct Dop853 {
   /// e^(1/8) by three correctly rounded square roots.
   [[gnu::always_inline]] static T root8(T e) { return Ops::sqrt(Ops::sqrt(Ops::sqrt(e))); }
   [[gnu::always_inline]] static T grow(T e) {
-    return Ops::sel(e < 0.5, Ops::min(Ops::max(0.9 / root8(Ops::max(e, T(1e-10))), T(1.0)), T(5.0)), T(1.0));
+    return Ops::select(
+        e < 0.5, [&] { return Ops::min(Ops::max(0.9 / root8(Ops::max(e, T(1e-10))), T(1.0)), T(5.0)); },
+        [] { return T(1.0); });
   }
   [[gnu::always_inline]] static T shrink(T e) { return Ops::min(Ops::max(0.9 / root8(e), T(0.2)), T(1.0)); }
 
@@ -380,26 +393,25 @@ struct Dop853 {
   [[gnu::always_inline]] static void dense_stages(F&& f, T t, T h, const S& x_old, S* k) {
     stages<n_step_stages + 1, n_stages>(f, t, h, x_old, k);
   }
-  /// The dense output's coefficients r[0..6] (dop853_tableau.hpp) of the step of
-  /// size h from x_old to x_new with every stage k[0..15] (k[12] = f(t + h, x_new)).
+  /// The dense output's coefficients r[0..6] (dop853_tableau.hpp) of component i
+  /// of the step of size h from x_old to x_new with every stage k[0..15] (k[12] =
+  /// f(t + h, x_new)).
   template <class S>
-  [[gnu::always_inline]] static void dense_coefficients(T h, const S& x_old, const S& x_new, const S* k, S* r) {
+  [[gnu::always_inline]] static void dense_coefficients(T h, const S& x_old, const S& x_new, const S* k, int i, T r[7]) {
     const auto& d = dop853::d;
-    for (int i = 0; i < N; ++i) {
-      const T r0 = x_new[i] - x_old[i];
-      T r3 = d[0][0] * k[0][i], r4 = d[1][0] * k[0][i], r5 = d[2][0] * k[0][i], r6 = d[3][0] * k[0][i];
-      terms<Row::d, 0, 1, n_stages>(r3, k, i);
-      terms<Row::d, 1, 1, n_stages>(r4, k, i);
-      terms<Row::d, 2, 1, n_stages>(r5, k, i);
-      terms<Row::d, 3, 1, n_stages>(r6, k, i);
-      r[0][i] = r0;
-      r[1][i] = h * k[0][i] - r0;
-      r[2][i] = 2 * r0 - h * (k[n_step_stages][i] + k[0][i]);
-      r[3][i] = h * r3;
-      r[4][i] = h * r4;
-      r[5][i] = h * r5;
-      r[6][i] = h * r6;
-    }
+    const T r0 = x_new[i] - x_old[i];
+    T r3 = d[0][0] * k[0][i], r4 = d[1][0] * k[0][i], r5 = d[2][0] * k[0][i], r6 = d[3][0] * k[0][i];
+    terms<Row::d, 0, 1, n_stages>(r3, k, i);
+    terms<Row::d, 1, 1, n_stages>(r4, k, i);
+    terms<Row::d, 2, 1, n_stages>(r5, k, i);
+    terms<Row::d, 3, 1, n_stages>(r6, k, i);
+    r[0] = r0;
+    r[1] = h * k[0][i] - r0;
+    r[2] = 2 * r0 - h * (k[n_step_stages][i] + k[0][i]);
+    r[3] = h * r3;
+    r[4] = h * r4;
+    r[5] = h * r5;
+    r[6] = h * r6;
   }
   /// The dense output at theta from x_old and the coefficients r (each indexable by component).
   template <class SX, class R, class SO>
