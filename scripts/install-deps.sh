@@ -10,7 +10,7 @@ packages=(
   libnlopt-cxx-dev       # NLopt (C++ API)
   libsleef-dev           # SLEEF: the SIMD lanes' vector pow, sin and cos (src/comanip/integrate/lane_simd.hpp)
   libmpfi-dev            # MPFI: rigorous interval arithmetic of the certified-set prover and checker (src/comanip/verify/)
-  libboost-dev           # Boost.Odeint (header-only)
+  libboost-dev           # Boost.Odeint (header-only): the tests' second Dormand-Prince 5(4)
   libgtest-dev           # GoogleTest
   libcli11-dev           # CLI11
   libtomlplusplus-dev    # toml++
