@@ -16,8 +16,8 @@
 // define may be shared with code compiled for plain x86-64: this header has no
 // inline functions and only trivial aggregates (value-initialise them with {}),
 // and the kernels include besides it only <immintrin.h>, lane_simd.hpp,
-// lane_runner.hpp, illinois.hpp (templates each kernel instantiates with its
-// own types), dop853_tableau.hpp (data only) and the model's closed forms,
+// lane_runner.hpp, rk.hpp and illinois.hpp (templates each kernel instantiates
+// with its own types), dop853_tableau.hpp (data only) and the model's closed forms,
 // instantiated on the kernel's own register type only (always inline; the test
 // Lanes.IsaObjectsShareNoFunction checks the objects).
 #include <cstdint>

@@ -207,7 +207,8 @@ class Runner {
     L_.t_old[l] = L_.t_new[l] = t0;
     for (int k = 0; k < N; ++k) L_.x_old.v[k][l] = L_.x.v[k][l];
     L_.need_init[l] = L_.dt[l] <= 0 && p_.method == Method::dop853;  // set in start_pending()
-    if (L_.dt[l] <= 0) L_.dt[l] = t_stop - t0 < 1e-4 ? t_stop - t0 : 1e-4;
+    // a run's first trial step: Dormand-Prince's (DOP853 replaces it in initial_steps())
+    if (L_.dt[l] <= 0) L_.dt[l] = t_stop - t0 < D5::first_step ? t_stop - t0 : D5::first_step;
     if (t_stop - t0 < L_.dt[l]) L_.dt[l] = t_stop - t0;
     L_.need_start[l] = true;
   }

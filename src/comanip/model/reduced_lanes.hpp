@@ -4,11 +4,10 @@
 // f while adapting (1 with ideal sensing), V_w - c* while adapting (1 if c* <= 0).
 //
 // Per lane this is the algorithm of Dopri5Stepper or Dop853Stepper driven by
-// run() (explicit_rk.hpp, odeint.hpp, dop853.hpp, integrate.hpp), written over
-// lanes in integrate/lane_runner.hpp: the same tableau, error test, step-size
-// rule, dense output, breakpoint restarts, output grid, event scan at the
-// step's end and n_scan = 3 interior points, Illinois root location, and
-// underflow-at-a-root events. The scan's interior points are skipped where an
+// run() (explicit_rk.hpp, dopri5.hpp, dop853.hpp, integrate.hpp), on lanes in
+// integrate/lane_runner.hpp: the same methods and driver rules (integrate/rk.hpp),
+// breakpoint restarts, output grid, event scan at the step's end and n_scan = 3
+// interior points, Illinois root location, and underflow-at-a-root events. The scan's interior points are skipped where an
 // interval bound (a screen widened far above rounding, not an outward-rounded
 // proof) shows that no event changes sign at them (the model's
 // screen; bit-identical results); DOP853's three dense-output stages are then
