@@ -4,6 +4,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -16,6 +17,7 @@
 #include "comanip/io/scenarios.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
+#include "comanip/model/roa_terms.hpp"
 
 namespace comanip {
 namespace {
@@ -363,6 +365,97 @@ TEST(Condition43, IsTheBallOfRadiusPiOverTwo) {
   EXPECT_FALSE(condition_43(0, 0, 1 / 0.2, 1 / 0.485));  // the paper's second run
   EXPECT_TRUE(condition_43(0, 0, 1 / 0.7, 1 / 0.485));   // and its first
 }
+
+
+/// A sampled reference for one row: the classifier's quantities (model/roa_terms.hpp)
+/// at every point of an output grid dt_out on the same run (an explicit method's
+/// output grid does not move its steps), and the last grid time outside the band.
+struct GridPeaks {
+  double df = 0, speed = 0, last_out = 0;
+};
+template <class Stepper>
+GridPeaks grid_peaks(const Config& c, const RoaSpec& spec, double dt_out, double eps1, double eps2, double d_hat) {
+  IntegratorOptions opt = c.integrator;
+  opt.dt_out = dt_out;
+  const ReducedModel m(c.params);
+  Stepper s(opt);
+  GridPeaks g;
+  double speed_sq = 0;
+  run(m, s, ReducedModel::initial_state({eps1, eps2, d_hat, 0.0}), opt, [&](double t, const ReducedModel::State& x) {
+    const auto e = m.errors(t, x);
+    const RoaPeaks<double> q = roa_peaks(force_terms(trig(e), e, c.params.force), e, c.params.force);
+    g.df = std::max(g.df, q.df);
+    speed_sq = std::max(speed_sq, q.speed_sq);
+    if (!(roa_band(x[0], x[1], x[2], spec.tol_eps, spec.tol_d, c.params.plant.d) <= 0)) g.last_out = t;
+  });
+  g.speed = std::sqrt(speed_sq);
+  return g;
+}
+
+// The classifier takes the peaks and the band entry from every accepted step
+// (rk::StepPeaks, rk::BandEntry), not from an output grid: on 128 starts of the
+// ROA study's box, both explicit methods, one trajectory at a time, each row's
+// peaks are at least the largest value on a 0.01 s grid of the same run (the
+// default grid is 0.05 s; measured: never below it) and within 1e-6 below that
+// of a 0.001 s grid (measured: 0 with Dormand-Prince, 1.1e-7 with DOP853, whose
+// steps are longer: a peak next to a step's end, rk::StepPeaks' blind spot), at
+// most 1e-3 above it (what the grid misses between its points; measured 1.2e-6), and a
+// converged row's t_converge (the located entry) lies within one grid interval
+// after the grid's last sample outside (or where the grid missed an excursion
+// between its points: counted, printed, and bounded by the test).
+class StepPeaksTest : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(StepPeaksTest, AreTheGridsAndNoLess) {
+  Config c = scenario("fig8");
+  c.integrator.horizon = 60;
+  RoaSpec spec = study_box();
+  spec.n = 128;
+  spec.backend = GetParam();
+  spec.lanes = false;
+  spec.stop_certified = false;  // the run is ReducedModel's to its end or its event
+  const auto rows = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
+  double short_df = 0, short_speed = 0, over_df = 0, over_speed = 0, conv_gap = 0, short_fine = 0;
+  int compared = 0, converged = 0, missed = 0;
+  for (const RoaRow& r : rows) {
+    if (r.fate == Fate::singular) continue;  // the force is unbounded at the end
+    auto ref = [&](double dt) {
+      return GetParam() == Backend::dop853
+                 ? grid_peaks<Dop853Stepper<ReducedModel>>(c, spec, dt, r.eps1, r.eps2, r.d_hat)
+                 : grid_peaks<Dopri5Stepper<ReducedModel>>(c, spec, dt, r.eps1, r.eps2, r.d_hat);
+    };
+    const GridPeaks g = ref(0.01), fine = ref(0.001);
+    ++compared;
+    short_df = std::max(short_df, (g.df - r.peak_df) / g.df);
+    short_speed = std::max(short_speed, (g.speed - r.peak_speed) / g.speed);
+    over_df = std::max(over_df, (r.peak_df - fine.df) / fine.df);
+    over_speed = std::max(over_speed, (r.peak_speed - fine.speed) / fine.speed);
+    short_fine = std::max({short_fine, (fine.df - r.peak_df) / fine.df, (fine.speed - r.peak_speed) / fine.speed});
+    EXPECT_GE(r.peak_df, g.df * (1 - 1e-12)) << r.index;
+    EXPECT_GE(r.peak_speed, g.speed * (1 - 1e-12)) << r.index;
+    EXPECT_GE(r.peak_df, fine.df * (1 - 1e-6)) << r.index;
+    EXPECT_GE(r.peak_speed, fine.speed * (1 - 1e-6)) << r.index;
+    EXPECT_LE(r.peak_df, fine.df * (1 + 1e-3)) << r.index;
+    EXPECT_LE(r.peak_speed, fine.speed * (1 + 1e-3)) << r.index;
+    if (r.fate == Fate::converged) {
+      ++converged;
+      const double gap = r.t_converge - fine.last_out;  // in (0, 0.001] unless the steps missed an excursion
+      if (gap <= 0) ++missed;
+      else conv_gap = std::max(conv_gap, gap);
+      EXPECT_LE(gap, 0.001 + 1e-9) << r.index;
+      EXPECT_GE(gap, -1.0) << r.index;
+    }
+  }
+  EXPECT_GE(compared, 64);
+  EXPECT_GE(converged, 16);
+  EXPECT_LE(missed, converged / 10) << "excursions out of the band between a step's scan points";
+  std::printf("%d rows: peaks short of the 0.01 s grid by <= %.3g (df), %.3g (speed) relative, of the 0.001 s grid "
+              "by <= %.3g; above it by <= %.3g, %.3g; %d converged, t_converge - last 0.001 s sample outside <= %.3g s, "
+              "%d excursions the steps' scan points missed\n",
+              compared, short_df, short_speed, short_fine, over_df, over_speed, converged, conv_gap, missed);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, StepPeaksTest, ::testing::Values(Backend::odeint, Backend::dop853),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
 
 }  // namespace
 }  // namespace comanip

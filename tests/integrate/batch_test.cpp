@@ -356,7 +356,10 @@ TEST_P(LaneMethod, KernelsAgree) {
 // event changes sign: with and without it, every run over the
 // region-of-attraction box (events of every kind, the certified-set level,
 // ideal sensing, k_delta = 1 with its grazes of f = 0, a moving v_o^d, a step in
-// it and the adaptive law switched off, the printed psi) ends bit for bit the same.
+// it and the adaptive law switched off, the printed psi) ends bit for bit the same,
+// and so do the ROA classifier's peaks and band entry per step, whose search the
+// peak bounds skip (Dormand-Prince: a box that holds the step's dense output;
+// DOP853: the scan points' box doubled, which this test checks, not proves).
 TEST_P(LaneMethod, TheEventScreenChangesNothing) {
   if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
   std::mt19937_64 rng(5);
@@ -382,7 +385,13 @@ TEST_P(LaneMethod, TheEventScreenChangesNothing) {
     c.integrator.dt_out = cs.horizon;  // no output inside a step: DOP853's dense stages only where the events need them
     auto prob = batch_problem(c.params, c.integrator, GetParam(), cs.level, cs.ideal);
     ASSERT_TRUE(prob);
+    prob->tol_eps = 0.01;
+    prob->tol_d = 0.02;
+    prob->d = c.params.plant.d;
+    // without, then with the ROA classifier's peaks and band entry per step
+    for (const bool monitor : {false, true})
     for (batch::Kernel k : kernels()) {
+      prob->monitor = monitor;
       prob->scan_always = true;
       const Runs a = run_lanes(*prob, x0, k);
       prob->scan_always = false;
@@ -396,6 +405,8 @@ TEST_P(LaneMethod, TheEventScreenChangesNothing) {
         EXPECT_EQ(p.steps, q.steps) << batch::kernel_name(k) << " start " << i;
         for (int j = 0; j < 4; ++j) EXPECT_EQ(p.x_end[j], q.x_end[j]) << batch::kernel_name(k) << " start " << i;
         for (int j = 0; j < 5; ++j) EXPECT_EQ(p.fired[j], q.fired[j]) << batch::kernel_name(k) << " start " << i;
+        for (int j = 0; j < 2; ++j) EXPECT_EQ(p.peak[j], q.peak[j]) << batch::kernel_name(k) << " start " << i;
+        EXPECT_EQ(p.last_out, q.last_out) << batch::kernel_name(k) << " start " << i;
       }
       EXPECT_GE(ends.size(), 2u) << "the starts reach more than one kind of end";
       long steps = 0, skipped = 0, dense_skipped = 0;
@@ -411,14 +422,17 @@ TEST_P(LaneMethod, TheEventScreenChangesNothing) {
       // screen clears 76-95 % of Dormand-Prince's steps but only 3.5-6 % of
       // DOP853's (55 % at k_delta = 1): its bounds on |f| at the dense stages
       // are loose for the longer steps (47 of 52 on the fig8 run, bench/).
-      if (GetParam() == Backend::dop853) {
+      // (The peaks' and band's searches need the dense output and the interior
+      // points in more steps: no such floor with the monitor.)
+      if (GetParam() == Backend::dop853 && !monitor) {
         EXPECT_GT(dense_skipped, steps / 50) << "the screen clears some steps";
-      } else {
+      } else if (!monitor) {
         EXPECT_GT(skipped, steps / 10) << "the screen clears some steps";
       }
-      std::printf("%s %s k_delta %g ideal %d motion %d: %ld of %ld steps without interior points, %ld without dense stages\n",
-                  to_string(GetParam()), batch::kernel_name(k), cs.k_delta, cs.ideal, cs.motion, skipped, steps,
-                  dense_skipped);
+      std::printf("%s %s k_delta %g ideal %d motion %d monitor %d: %ld of %ld steps without interior points, %ld "
+                  "without dense stages\n",
+                  to_string(GetParam()), batch::kernel_name(k), cs.k_delta, cs.ideal, cs.motion, monitor, skipped,
+                  steps, dense_skipped);
     }
   }
 }

@@ -18,6 +18,7 @@
 #include "comanip/integrate/lane_outcome.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
+#include "comanip/model/roa_terms.hpp"
 #include "comanip/verify/prover.hpp"
 
 namespace comanip {
@@ -261,6 +262,15 @@ CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sens
   return c;
 }
 
+/// The options a sweep integrates with: the explicit Runge-Kutta backends take
+/// the peaks and the band entry from every step (RowRecorder::step), so they
+/// need no output grid (dt_out = horizon: the start and the end are observed);
+/// CVODE, the reference, keeps the user's grid and samples them there.
+IntegratorOptions sweep_options(IntegratorOptions opt, Backend b) {
+  if (b != Backend::cvode) opt.dt_out = opt.horizon;
+  return opt;
+}
+
 struct RoaClassifier::Impl {
   ModelParams p;
   IntegratorOptions opt;
@@ -271,10 +281,11 @@ struct RoaClassifier::Impl {
   std::optional<Dopri5Stepper<RoaModel>> odeint;
   std::optional<Dop853Stepper<RoaModel>> dop853;
   Impl(const ModelParams& pp, const IntegratorOptions& o, const RoaSpec& s, const CertifiedSet& c)
-      : p(pp), opt(o), spec(s), cert(c), model(pp, s.stop_certified ? c.level : -1.0, s.ideal_sensing) {
-    if (s.backend == Backend::cvode) cvode.emplace(o);
-    else if (s.backend == Backend::dop853) dop853.emplace(o);
-    else odeint.emplace(o);
+      : p(pp), opt(sweep_options(o, s.backend)), spec(s), cert(c),
+        model(pp, s.stop_certified ? c.level : -1.0, s.ideal_sensing) {
+    if (s.backend == Backend::cvode) cvode.emplace(opt);
+    else if (s.backend == Backend::dop853) dop853.emplace(opt);
+    else odeint.emplace(opt);
   }
 };
 
@@ -286,8 +297,11 @@ RoaClassifier::~RoaClassifier() { delete impl_; }
 namespace {
 
 /// One row along its trajectory: the start's sets, the peaks and the last time
-/// outside the tolerances at the output samples, then the fate from how the
-/// run ended. Shared by the scalar backends and the lanes.
+/// outside the tolerances (model/roa_terms.hpp's roa_peaks, roa_band) at the
+/// points observed (the start, the output grid, the end) and, with the explicit
+/// Runge-Kutta backends, along every accepted step (step(): rk::StepPeaks,
+/// rk::BandEntry; the lanes do the same per lane, LaneOutcome::peak), then the
+/// fate from how the run ended. Shared by the scalar backends and the lanes.
 struct RowRecorder {
   const ModelParams* p;
   const RoaSpec* spec;
@@ -295,8 +309,8 @@ struct RowRecorder {
   RoaRow row;
   RowRecorder(const ModelParams& pp, const RoaSpec& s, const RoaModel& m) : p(&pp), spec(&s), model(&m) {}
 
-  double last_out = 0;       // last sample time outside the tolerances
-  double peak_speed_sq = 0;  // the largest a^2 + b^2 of track_speed's non-overflowing speeds
+  double last_out = 0;       // last time outside the tolerances (a sample's, a step end's or a located entry)
+  double peak_speed_sq = 0;  // the largest ||v_i^r||^2 (one square root in finish())
   bool inside = false;
 
   /// True when the start's fate is known without integrating (inside the certified set).
@@ -326,31 +340,72 @@ struct RowRecorder {
 
   /// The same with the trigonometry and the motion at t already known (the lanes give them).
   void observe(double t, double eps1, double eps2, double delta_hat, const Trig<double>& tr, const Errors<double>& e) {
-    const auto ft = force_terms(tr, e, p->force);
-    row.peak_df = std::max({row.peak_df, std::abs(ft.df1), std::abs(ft.df2)});
-    track_speed(e.v_o - e.v_omega_hat, p->force.k_p1 * ft.df1);  // ||v_1^r||, (15), (19)
-    track_speed(e.v_o + e.v_omega_hat, p->force.k_p2 * ft.df2);
-    inside = std::abs(eps1) <= spec->tol_eps && std::abs(eps2) <= spec->tol_eps &&
-             std::abs(1.0 / delta_hat - p->plant.d) <= spec->tol_d * p->plant.d;
+    const RoaPeaks<double> q = roa_peaks(force_terms(tr, e, p->force), e, p->force);
+    row.peak_df = std::max(row.peak_df, q.df);
+    peak_speed_sq = std::max(peak_speed_sq, q.speed_sq);
+    inside = band(eps1, eps2, delta_hat) <= 0;
     if (!inside) last_out = t;
   }
 
-  /// The peak of sqrt(a^2 + b^2) over the samples: of the squares, with one square
-  /// root in finish() (sqrt is monotone and correctly rounded, so the same number
-  /// as the largest root; 2 of a default sweep's 5 roots or divisions per
-  /// sample); hypot where a^2 could overflow.
-  void track_speed(double a, double b) {
-    if (std::max(std::abs(a), std::abs(b)) < 1e150) peak_speed_sq = std::max(peak_speed_sq, a * a + b * b);
-    else row.peak_speed = std::max(row.peak_speed, std::hypot(a, b));
+  double band(double eps1, double eps2, double delta_hat) const {
+    return roa_band(eps1, eps2, delta_hat, spec->tol_eps, spec->tol_d, p->plant.d);
+  }
+
+  /// The peaks' quantities at (t, x) (t: the time the right-hand side takes there).
+  void quantities(double t, const ReducedModel::State& x, double* q) const {
+    const auto e = model->errors(t, x);
+    const RoaPeaks<double> r = roa_peaks(force_terms(trig(e), e, p->force), e, p->force);
+    q[0] = r.df;
+    q[1] = r.speed_sq;
+  }
+
+  /// One accepted step [t_old, t_new] of stepper s (RkStepper::on_step): the peaks
+  /// along it (rk::StepPeaks from its scan points) and the band: outside at its end,
+  /// or its last entry (rk::BandEntry), as the lanes' runner does per lane.
+  template <class Stepper>
+  void step(Stepper& s, double t_old, double t_new) {
+    using Peaks = rk::StepPeaks<ScalarOps, 2>;
+    constexpr int n = Peaks::n_points;
+    double q[n][2], b[n];
+    ReducedModel::State x;
+    for (int k = 0; k < n; ++k) {
+      const double tk = k == 0 ? t_old : rk::Rules<ScalarOps>::scan_point(t_old, t_new, k);
+      s.interpolate_at(tk, x);
+      quantities(s.rhs_time(tk), x, q[k]);
+      b[k] = band(x[0], x[1], x[2]);
+    }
+    double pk[2] = {row.peak_df, peak_speed_sq};
+    auto q_at = [&](double theta, double* out) {
+      const double tu = t_old + theta * (t_new - t_old);
+      s.interpolate_at(tu, x);
+      quantities(s.rhs_time(tu), x, out);
+    };
+    Peaks::search({true, true}, q, q_at, pk);
+    row.peak_df = pk[0];
+    peak_speed_sq = pk[1];
+    if (!(b[n - 1] <= 0)) {
+      last_out = t_new;
+      return;
+    }
+    auto at = [&](double tc) {
+      s.interpolate_at(tc, x);
+      return band(x[0], x[1], x[2]);
+    };
+    const double r = rk::BandEntry<ScalarOps>::last(t_old, t_new, b, at);
+    if (r > -std::numeric_limits<double>::infinity()) last_out = r;
   }
 
   void finish(Status status, double t_end, const std::string& message) {
-    row.peak_speed = std::max(row.peak_speed, std::sqrt(peak_speed_sq));
+    row.peak_speed = std::sqrt(peak_speed_sq);
     finish_row(row, status, t_end, inside, last_out, message);
   }
 
-  /// The lanes' outcome as run() would have reported it (status, message; integrate/lane_outcome.hpp).
+  /// The lanes' outcome as run() would have reported it (status, message;
+  /// integrate/lane_outcome.hpp), with the peaks and band entry of its steps.
   void finish(const batch::Outcome& o, long max_steps) {
+    row.peak_df = std::max(row.peak_df, o.peak[0]);
+    peak_speed_sq = std::max(peak_speed_sq, o.peak[1]);
+    last_out = std::max(last_out, o.last_out);
     const LaneEnd e = lane_end<RoaModel>(o, max_steps);
     finish(e.status, o.t_end, e.message);
   }
@@ -379,9 +434,15 @@ RoaRow RoaClassifier::classify(long index, double eps1, double eps2, double d_ha
   if (rec.begin(index, eps1, eps2, d_hat, m.cert)) return rec.row;
   auto observe = [&](double t, const ReducedModel::State& x) { rec.observe(t, x); };
   const auto x0 = ReducedModel::initial_state({eps1, eps2, d_hat, 0.0});
+  auto by_steps = [&](auto& stepper) {
+    stepper.on_step([&](double t_old, double t_new) { rec.step(stepper, t_old, t_new); });
+    auto r = run(m.model, stepper, x0, m.opt, observe);
+    stepper.on_step({});
+    return r;
+  };
   const auto r = m.cvode    ? run(m.model, *m.cvode, x0, m.opt, observe)
-                 : m.dop853 ? run(m.model, *m.dop853, x0, m.opt, observe)
-                            : run(m.model, *m.odeint, x0, m.opt, observe);
+                 : m.dop853 ? by_steps(*m.dop853)
+                            : by_steps(*m.odeint);
   rec.finish(r.status, r.t_end, r.message);
   return rec.row;
 }
@@ -421,8 +482,16 @@ RoaSweep::RoaSweep(const ModelParams& p, const IntegratorOptions& opt, const Roa
       spec_(validated(spec, p, opt)),
       cert_(certified_set(p, opt.horizon, spec.ideal_sensing)),
       points_(spec.sampler, spec.grid, spec.n, spec.seed) {
-  if (spec.lanes && spec.backend != Backend::cvode)
-    lanes_ = batch_problem(p, opt, spec.backend, spec.stop_certified ? cert_.level : -1.0, spec.ideal_sensing);
+  if (spec.lanes && spec.backend != Backend::cvode) {
+    lanes_ = batch_problem(p, sweep_options(opt, spec.backend), spec.backend, spec.stop_certified ? cert_.level : -1.0,
+                           spec.ideal_sensing);
+    if (lanes_) {  // the peaks and band entry per step (model/roa_terms.hpp)
+      lanes_->monitor = true;
+      lanes_->tol_eps = spec.tol_eps;
+      lanes_->tol_d = spec.tol_d;
+      lanes_->d = p.plant.d;
+    }
+  }
   const int threads = std::max(1, omp_get_max_threads());
   for (int i = 0; i < threads; ++i) workers_.push_back(std::make_unique<RoaClassifier>(p, opt, spec_, cert_));
 }

@@ -51,6 +51,11 @@ struct LaneOutcome {
   long steps, rhs_evals, error_test_failures;
   long scans_skipped;  ///< accepted steps whose interior event points the screen proved unneeded
   long dense_skipped;  ///< DOP853: accepted steps whose 3 dense-output stages were not needed (run() evaluates them)
+  /// A model that keeps peaks (lane_runner.hpp: NQ <= 4, monitored()): the largest value of
+  /// each quantity along the run's accepted steps before its end (rk::StepPeaks), and
+  /// the last time the model's band was entered or an accepted step ended outside it (0: never)
+  double peak[4];
+  double last_out;
 };
 
 /// Gives the next start: writes the model's N initial values to x0 and returns

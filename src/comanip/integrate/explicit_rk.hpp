@@ -29,6 +29,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <string>
 
@@ -110,6 +111,7 @@ class RkStepper {
         a.kind = Advance<Model>::event;
         return a;
       }
+      if (on_step_) on_step_(t_old_, t_new_);
     }
     t = t_target;
     interpolate(t, x);
@@ -117,6 +119,16 @@ class RkStepper {
   }
 
   Stats stats() const { return stats_; }
+
+  /// f(t_old, t_new) after every accepted step that ends no run (no event in it),
+  /// e.g. a classifier taking its peaks from the steps (analysis/roa.cpp, rk::StepPeaks);
+  /// interpolate_at() and rhs_time() give the step's dense output and the time its
+  /// right-hand side is evaluated at. An empty f: none.
+  void on_step(std::function<void(double, double)> f) { on_step_ = std::move(f); }
+  /// The last accepted step's dense output at t (its ends outside it).
+  void interpolate_at(double t, State& x) { interpolate(t, x); }
+  /// The time the right-hand side takes at t: t, or the segment's left limit at its end.
+  double rhs_time(double t) const { return std::min(t, t_left_); }
 
  private:
   void call(const State& x, State& dx, double t) {
@@ -218,6 +230,7 @@ class RkStepper {
   std::array<double, Model::n_events> g_new_{};
   std::array<bool, Model::n_events> trial_crossed_{};  ///< events whose root the last rejected trial step crossed
   Stats stats_;
+  std::function<void(double, double)> on_step_;
 };
 
 }  // namespace comanip

@@ -34,6 +34,16 @@
 //                       a wrong "yes" would skip a sign change; M{} is always sound)
 //   Box fbound(const G& g0, const S& x0, V t, V h, const Box& r) const
 //                       upper bounds on |f_i|, i < NB, over that box (DOP853's screen)
+// and, to have the runner keep peaks and a band entry per step instead of an
+// output grid (rk::StepPeaks, rk::BandEntry; optional, NQ = 0 without):
+//   static constexpr int NQ;                    quantities whose peaks it keeps (<= 4)
+//   bool monitored() const;                     whether this run keeps them
+//   void peaks(const G& g, V* q) const          the quantities at a point from eval()'s g
+//   void peaks_at(V t, const S& x, V* q) const  the same at (t, x) (only what they need of eval())
+//   V band(const S& x) const                    the band's root function (<= 0 inside)
+//   M peak_bound(const G& g0, const S& x0, V t, V h, const Box& r, V* qhi) const
+//                       upper bounds qhi on the quantities over the box x0 +- r during
+//                       [t, t + h], and the lanes where the box lies inside the band
 // eval() is the model's closed forms instantiated on V (with NumberOps<V>
 // specialised in the model's kernel header); nothing in a model needs to know
 // the method.
@@ -61,6 +71,7 @@ struct VOps {
   COMANIP_LANE_FN static V pow(V x, V y) { return vpow(x, y); }
   COMANIP_LANE_FN static M finite(V x) { return is_finite(x); }
   COMANIP_LANE_FN static M signbit(V x) { return stdx::signbit(x); }
+  COMANIP_LANE_FN static bool any(M m) { return COMANIP_LANE_NS::any(m); }
 };
 struct LaneTag {};
 /// One lane's double (its event search), an instantiation of this TU's own.
@@ -85,7 +96,15 @@ struct Lanes {
   bool final_emitted[W];
   V next_out;  ///< next_output() of every lane (+inf for idle lanes), kept with out_k
   V steps, rhs_evals, failures, skipped, dense_skipped;  ///< counters per lane (exact integers)
+  V peak[4], last_out;  ///< a monitored model's peaks and last time outside its band (LaneOutcome)
 };
+
+/// A lanes model's number of peak quantities (0 if it keeps none).
+template <class Model>
+constexpr int peaks_of() {
+  if constexpr (requires { Model::NQ; }) return Model::NQ;
+  else return 0;
+}
 
 /// to = from in the lanes of m (events and the model's values there).
 template <int ne, int na>
@@ -110,6 +129,10 @@ class Runner {
   using Rules = rk::Rules<VOps>;
   using Scan = rk::EventScan<LaneDouble, NE>;  ///< one lane's event search and underflow rule
   using Rules1 = rk::Rules<LaneDouble>;
+  static constexpr int NQ = peaks_of<Model>();
+  static_assert(NQ >= 0 && NQ <= 4, "a lanes model keeps at most 4 peaks (LaneOutcome::peak)");
+  using Peaks = rk::StepPeaks<VOps, NQ>;
+  using Band = rk::BandEntry<LaneDouble>;
   /// Lane l of n registers, read as one state.
   struct Lane {
     const S& s;
@@ -191,6 +214,8 @@ class Runner {
       L_.final_emitted[l] = final_at_start_;
       L_.next_out[l] = next_output(l);
       L_.steps[l] = L_.rhs_evals[l] = L_.failures[l] = L_.skipped[l] = L_.dense_skipped[l] = 0;
+      for (V& q : L_.peak) q[l] = 0;
+      L_.last_out[l] = 0;
       L_.dt[l] = 0;  // reset(): forget the previous run's step size
       for (int k = 0; k < N; ++k) L_.x.v[k][l] = x0[k];
       begin_segment(l, 0.0);
@@ -347,6 +372,8 @@ class Runner {
     o.error_test_failures = static_cast<long>(L_.failures[l]);
     o.scans_skipped = static_cast<long>(L_.skipped[l]);
     o.dense_skipped = static_cast<long>(L_.dense_skipped[l]);
+    for (int j = 0; j < NQ; ++j) o.peak[j] = L_.peak[j][l];
+    o.last_out = L_.last_out[l];
     return o;
   }
 
@@ -360,6 +387,7 @@ class Runner {
     for (int k = 0; k < N; ++k) fin = fin && __builtin_isfinite(o.x_end[k]);
     const long i = L_.index[l];
     if (fin) observe1(i, t, o.x_end);
+    ended_[l] = true;
     refill(l);
     done_(ctx_, i, o);
   }
@@ -400,7 +428,14 @@ class Runner {
     }
     commit(act, acc, last, t, h, x5, k[6], g7, dt_next);
     L_.rhs_evals += sel(act, splat(6.0), V{});
-    const M ok = screened() ? screen(g0, t, h, radius_dopri5(h, L_.dx_old, k[2], k[3], k[4], k[5], k[6])) : M{};  // dx_old: this step's k1
+    M ok{};
+    if (screened()) {
+      const Box box = radius_dopri5(h, L_.dx_old, k[2], k[3], k[4], k[5], k[6]);  // dx_old: this step's k1
+      ok = screen(g0, t, h, box);
+      monitor_need(acc, g0, t, h, &box);
+    } else {
+      monitor_need(acc, g0, t, h, nullptr);
+    }
     settle(act, acc, fin, ok, g0, h, x5);
   }
 
@@ -448,10 +483,23 @@ class Runner {
     // The dense output (three more stages) where an accepted lane needs it: an
     // output time inside the step, an event sign change at its end, or interior
     // scan points the screen cannot clear.
-    const M ok = screened() ? screen(g0, t, h, radius_dop853(g0, t, h, k)) : M{};
+    M ok{}, mon{};
+    if (screened()) {
+      const Box box = radius_dop853(g0, t, h, k);
+      ok = screen(g0, t, h, box);
+      if (monitored()) {
+        // the peaks' and band's box: the scan points' doubled (not a bound on the dense
+        // output between them, which DOP853's stage bounds do not give; docs/performance.md)
+        Box whole = box;
+        for (int i = 0; i < NB; ++i) whole.v[i] = 2.0 * box.v[i];
+        mon = monitor_need(acc, g0, t, h, &whole);
+      }
+    } else {
+      mon = monitor_need(acc, g0, t, h, nullptr);
+    }
     M crossed_end{};
     for (int i = 0; i < NE; ++i) crossed_end |= Rules::crosses(g0.v[i], L_.g.v[i]);
-    const M need = acc & (!ok | crossed_end | (L_.next_out < L_.t_new));
+    const M need = acc & (!ok | crossed_end | (L_.next_out < L_.t_new) | mon);
     if (any(need)) {
       D8::dense_stages(f, t, h, L_.x_old, k);
       for (int i = 0; i < N; ++i) {
@@ -525,17 +573,26 @@ class Runner {
     G gs[n_scan + 1];
     gs[n_scan] = L_.g;
     M crossed{};
+    ended_ = M{};
     const bool skip = screened() && !any(acc & !ok);
     if (skip) {
       for (int i = 0; i < NE; ++i) crossed |= Rules::crosses(g0.v[i], L_.g.v[i]);
     }
-    if (!skip || any(crossed)) {
+    // the monitor's interior points are the scan's (one evaluation, the same bits
+    // whether the scan or the monitor asked for them: a lane's numbers never
+    // depend on the other lanes)
+    const bool scan_points = !skip || any(crossed);
+    const bool points = scan_points || (monitored() && any(acc & monitor_wants()));
+    S xs[n_scan];
+    if (points) {
       for (int k = 1; k <= n_scan; ++k) {
         const V tb = Rules::scan_point(L_.t_old, L_.t_new, k);
-        S xb, unused;
-        interpolate(tb, xb);
-        m_.eval(vmin(tb, L_.t_left), xb, unused, &gs[k - 1]);
+        S unused;
+        interpolate(tb, xs[k - 1]);
+        m_.eval(vmin(tb, L_.t_left), xs[k - 1], unused, &gs[k - 1]);
       }
+    }
+    if (scan_points) {
       crossed = M{};
       for (int i = 0; i < NE; ++i) {
         V ga = g0.v[i];
@@ -552,7 +609,13 @@ class Runner {
     L_.failures += sel(rejected, splat(1.0), V{});
     // one lane at a time only where an event was crossed or a step underflowed
     const M visit = (acc & crossed) | (rejected & !(L_.dt > Rules::min_step(L_.t_new)));
-    if (!any(visit)) return;
+    if (any(visit)) visit_lanes(visit, acc, fin, g0, gs, h, x_try);
+    if (monitored()) monitor(acc & !ended_, g0, xs, gs);
+  }
+
+  /// settle()'s lanes one at a time: an accepted step with a sign change (scan),
+  /// a rejected one whose step underflowed.
+  void visit_lanes(M visit, M acc, M fin, const G& g0, const G* gs, V h, const S& x_try) {
     for (int l = 0; l < W; ++l) {
       if (!visit[l]) continue;
       if (acc[l]) {
@@ -573,6 +636,99 @@ class Runner {
         finish(l, End::event_underflow, tn, nullptr, fired);
       } else {
         finish(l, fin[l] ? End::underflow : End::non_finite, tn, nullptr, nullptr, L_.dt[l]);
+      }
+    }
+  }
+
+  // -- the peaks and band entry per step (a model with NQ > 0, monitored())
+
+  bool monitored() const {
+    if constexpr (NQ > 0) return m_.monitored();
+    else return false;
+  }
+
+  /// Before the event scan of a step (t, h) from events g0, whose dense output
+  /// stays within x_old +- *box (null: no box known): the accepted lanes that
+  /// need the step's interior points, for a peak (a quantity's bound over the box
+  /// exceeds the peak with the step's ends: need_q_) or for the band (the step
+  /// ends inside it and starts outside, or its box leaves it: need_b_). A lane
+  /// not in need_q_ cannot raise a peak at any point of the step, one not in
+  /// need_b_ has every point of the step inside the band or ends outside it, so
+  /// skipping them changes no result (with a box that holds the dense output).
+  M monitor_need(M acc, const G& g0, V t, V h, const Box* box) {
+    need_b_ = M{};
+    for (M& m : need_q_) m = M{};
+    if constexpr (NQ > 0) {
+      if (!monitored()) return M{};
+      M inside{};
+      for (M& m : need_q_) m = acc;
+      if (box) {
+        V qhi[NQ], q0[NQ], q1[NQ];
+        inside = m_.peak_bound(g0, L_.x_old, vmin(t, L_.t_left), h, *box, qhi);
+        m_.peaks(g0, q0);
+        m_.peaks(L_.g, q1);
+        for (int j = 0; j < NQ; ++j) need_q_[j] = acc & !(qhi[j] <= vmax(L_.peak[j], vmax(q0[j], q1[j])));
+      }
+      const M starts_out = !(m_.band(L_.x_old) <= 0), leaves = !inside;
+      need_b_ = acc & (m_.band(L_.x) <= 0) & (starts_out | leaves);
+    }
+    return monitor_wants();
+  }
+  /// The lanes monitor_need() asked interior points for.
+  M monitor_wants() const {
+    M m = need_b_;
+    for (int j = 0; j < NQ; ++j) m |= need_q_[j];
+    return m;
+  }
+
+  /// After the event scan: the peaks and band entry of the lanes in mon (accepted,
+  /// not ended), from the step's ends and, where monitor_need() asked for them, its
+  /// scan points (xs, gs: the states and events there, which settle() evaluated
+  /// for those lanes) and rk::StepPeaks' search.
+  void monitor(M mon, const G& g0, const S* xs, const G* gs) {
+    if constexpr (NQ > 0) {
+      V q[Peaks::n_points][NQ], b[Peaks::n_points];
+      constexpr int e = Peaks::n_points - 1;
+      m_.peaks(g0, q[0]);
+      m_.peaks(L_.g, q[e]);
+      for (int j = 0; j < NQ; ++j) L_.peak[j] = sel(mon, vmax(vmax(L_.peak[j], q[0][j]), q[e][j]), L_.peak[j]);
+      b[e] = m_.band(L_.x);
+      L_.last_out = sel(mon & !(b[e] <= 0), L_.t_new, L_.last_out);
+      M nq[NQ], any_q{};
+      for (int j = 0; j < NQ; ++j) {
+        nq[j] = mon & need_q_[j];
+        any_q |= nq[j];
+      }
+      const M nb = mon & need_b_;
+      if (!any(any_q | nb)) return;
+      b[0] = m_.band(L_.x_old);
+      for (int k = 1; k < e; ++k) {
+        b[k] = m_.band(xs[k - 1]);
+        m_.peaks(gs[k - 1], q[k]);
+      }
+      if (any(any_q)) {
+        auto q_at = [&](V theta, V* out) {
+          const V tu = L_.t_old + theta * (L_.t_new - L_.t_old);
+          S xu;
+          interpolate(tu, xu);
+          m_.peaks_at(vmin(tu, L_.t_left), xu, out);
+        };
+        Peaks::search(nq, q, q_at, L_.peak);
+      }
+      for (int l = 0; l < W; ++l) {
+        if (!nb[l]) continue;
+        double bl[Peaks::n_points];
+        for (int k = 0; k < Peaks::n_points; ++k) bl[k] = b[k][l];
+        auto at = [&](double tc) {
+          double x[N];
+          interpolate(l, tc, x);
+          S xs;
+          for (int i = 0; i < N; ++i) xs.v[i] = splat(x[i]);
+          const V bv = m_.band(xs);
+          return static_cast<double>(bv[0]);
+        };
+        const double r = Band::last(L_.t_old[l], L_.t_new[l], bl, at);
+        if (r > -__builtin_inf()) L_.last_out[l] = r;
       }
     }
   }
@@ -681,6 +837,8 @@ class Runner {
   Done done_;
   long n_out_ = 0;
   bool final_at_start_ = false;
+  M ended_{};              ///< lanes whose run ended in this step's settle()
+  M need_q_[NQ > 0 ? NQ : 1]{}, need_b_{};  ///< monitor_need()'s answer for this step (per quantity, band)
   Lanes<N, G> L_{};
 };
 

@@ -11,7 +11,7 @@
 //   splat, sel, vabs, vmin, vmax (one instruction each), vsqrt, vpow (SLEEF), is_finite, any
 //   vsincos       sin and cos of every lane (own polynomial; SLEEF's past 1e5)
 //   near_sincos   sin and cos of a + d from those of a (|d| <= 1/16), else vsincos
-//   signal_at     a motion signal per lane at its time
+//   signal_at     a motion signal per lane at its time (and its rate)
 //   Vec<n>        n registers: a state, a stage, a box's half-widths
 //   Ev<ne, na>    a model's ne event values at a point and na more values there
 #if !(defined(__x86_64__) && defined(__AVX2__) && defined(__FMA__))
@@ -182,10 +182,12 @@ COMANIP_LANE_FN V fnmadd(V a, double b, V c) {
 /// lanes model (model/reduced_lanes_kernel.hpp with batch::SignalSpec, model/narm_lanes_kernel.hpp
 /// with Signal itself); a custom signal (a function per lane) has no lanes form.
 template <class Spec>
-[[gnu::always_inline]] inline V signal_at(bool sinusoid, bool step, const Spec& s, V t) {
+[[gnu::always_inline]] inline V signal_at(bool sinusoid, bool step, const Spec& s, V t, V* rate = nullptr) {
+  if (rate) *rate = V{};  // its time derivative, if asked for (0 but for a sinusoid)
   if (sinusoid) {
     V sn, cs;
     vsincos(s.omega * t + s.phase, sn, cs);
+    if (rate) *rate = (s.amplitude * s.omega) * cs;
     return s.value + s.amplitude * sn;
   }
   if (step) return sel(t < s.t_step, splat(s.value), splat(s.value + s.amplitude));

@@ -20,7 +20,11 @@
 //     step or n_scan = 3 interior points of its interpolant, located by the
 //     Illinois method (scan_step); a step shrunk below min_step(t) ends the run
 //     at an event if the smallest trial, or the tangent within 100 smallest
-//     steps, lies across a root (root_at_underflow).
+//     steps, lies across a root (root_at_underflow);
+//   - a classifier's peaks and band entry from each accepted step instead of an
+//     output grid: StepPeaks (the largest value of some quantities along the
+//     step: at the scan points, then refined by parabolic steps) and band_entry
+//     (the last time a root function b <= 0 was entered within the step).
 //
 // The number type comes with its operations as a policy Ops:
 //   using T = ...; using Mask = ...;       a number (double, a register), its condition (bool, a lane mask)
@@ -29,6 +33,7 @@
 //                                          callable runs (as NumberOps<T>::select), for lanes both
 //   static T min(T a, T b), max(T a, T b)  std::min / std::max: b where b < a (b > a), else a
 //   static T abs(T), sqrt(T), pow(T, T);   static Mask finite(T), signbit(T)
+//   static bool any(Mask)                  whether c holds anywhere (a bool: itself)
 // States are indexable (x[i], i < N: Eigen's vectors, the lanes' Vec<N>, double[N]).
 // The right-hand side is a callable f(s, t, x, dx) with s the stage's index, so
 // that a caller can evaluate more at some stage (the lanes' events at the FSAL one).
@@ -61,6 +66,7 @@ struct DoubleOps {
   [[gnu::always_inline]] static double pow(double x, double y) { return __builtin_pow(x, y); }
   [[gnu::always_inline]] static bool finite(double x) { return __builtin_isfinite(x); }
   [[gnu::always_inline]] static bool signbit(double x) { return __builtin_signbit(x); }
+  [[gnu::always_inline]] static bool any(bool m) { return m; }
 };
 
 template <int v>
@@ -159,6 +165,114 @@ struct EventScan {
     S x_reach;
     for (int i = 0; i < N; ++i) x_reach[i] = x[i] + reach * dx[i];
     return crossed(reach, x_reach);
+  }
+};
+
+/// The largest value of each of NQ quantities along an accepted step (a
+/// classifier's peaks, taken from the step instead of an output grid). The
+/// quantities are first taken at the step's scan points theta_k = k / 4,
+/// k = 0 .. 4 (its ends and rk::Rules' n_scan interior points, where the event
+/// scan takes the events); then, for each quantity, n_refine times: the vertex
+/// of the parabola through the best point seen and its two neighbours (of the
+/// sorted points seen; an end's two nearest where the best is an end), where
+/// that parabola is concave and its vertex lies strictly between them and more
+/// than theta_tol from the best point (closer, the value it could add is of
+/// order q'' theta_tol^2: the search has converged), is evaluated, and the three
+/// points around the best one are kept. Each
+/// evaluation gives every quantity, and every value seen counts for its peak.
+/// So a peak is the largest value at the points evaluated: a maximum of the
+/// dense output found by a search, not a bound on it.
+template <class Ops, int NQ>
+struct StepPeaks {
+  using T = typename Ops::T;
+  using Mask = typename Ops::Mask;
+  static constexpr int n_points = Rules<Ops>::n_scan + 2;
+  static constexpr int n_refine = 4;
+  static constexpr double theta_tol = 1e-6;  ///< a vertex this close to the best point ends the search
+
+  /// The vertex u of the parabola through (ta, fa), (tb, fb), (tc, fc), ta < tb < tc;
+  /// ok where it is concave and ta < u < tc, u != tb. The parabola's slope is
+  /// s1 = (fb - fa) / (tb - ta) at (ta + tb) / 2 and s2 at (tb + tc) / 2, linear in between.
+  [[gnu::always_inline]] static T vertex(T ta, T fa, T tb, T fb, T tc, T fc, Mask& ok) {
+    const T s1 = (fb - fa) / (tb - ta), s2 = (fc - fb) / (tc - tb);
+    const T m1 = 0.5 * (ta + tb), m2 = 0.5 * (tb + tc);
+    const T u = m1 + s1 * (m2 - m1) / (s1 - s2);
+    ok = (s1 > s2) & (u > ta) & (u < tc) & (Ops::abs(u - tb) > theta_tol);
+    return Ops::sel(ok, u, tb);
+  }
+
+  /// peak[j] = the largest of peak[j] and q_j at every point evaluated, for
+  /// quantity j in the lanes of m[j] (the others keep theirs). q[k][j]: quantity j
+  /// at theta_k; q_at(theta, out) gives all NQ quantities at theta (a T: per lane
+  /// its own) into out.
+  template <class QAt>
+  static void search(const Mask (&m)[NQ], const T (&q)[n_points][NQ], QAt&& q_at, T* peak) {
+    for (int k = 0; k < n_points; ++k)
+      for (int j = 0; j < NQ; ++j) peak[j] = Ops::sel(m[j], Ops::max(peak[j], q[k][j]), peak[j]);
+    constexpr double s = 1.0 / (n_points - 1);
+    for (int j = 0; j < NQ; ++j) {
+      if (!Ops::any(m[j])) continue;
+      // the best sample, and the three samples around it (centre clamped to 1 .. n_points - 2)
+      T best = q[0][j], kb = T(0.0);
+      for (int k = 1; k < n_points; ++k) {
+        const Mask better = q[k][j] > best;
+        best = Ops::sel(better, q[k][j], best);
+        kb = Ops::sel(better, T(static_cast<double>(k)), kb);
+      }
+      const T c = Ops::min(Ops::max(kb, T(1.0)), T(static_cast<double>(n_points - 2)));
+      T fa = q[0][j], fb = q[1][j], fc = q[2][j];
+      for (int k = 2; k < n_points - 1; ++k) {
+        const Mask at = c == static_cast<double>(k);
+        fa = Ops::sel(at, q[k - 1][j], fa);
+        fb = Ops::sel(at, q[k][j], fb);
+        fc = Ops::sel(at, q[k + 1][j], fc);
+      }
+      T ta = (c - 1.0) * s, tb = c * s, tc = (c + 1.0) * s;
+      for (int it = 0; it < n_refine; ++it) {
+        Mask ok;
+        const T u = vertex(ta, fa, tb, fb, tc, fc, ok);
+        ok = ok & m[j];
+        if (!Ops::any(ok)) break;
+        T qu[NQ];
+        q_at(u, qu);
+        for (int i = 0; i < NQ; ++i) peak[i] = Ops::sel(ok & m[i], Ops::max(peak[i], qu[i]), peak[i]);
+        // the four points in order, p0 < p1 < p2 < p3, and the three around the best of them
+        const Mask left = u < tb;
+        const T fu = qu[j];
+        const T p1 = Ops::sel(left, u, tb), p2 = Ops::sel(left, tb, u);
+        const T v1 = Ops::sel(left, fu, fb), v2 = Ops::sel(left, fb, fu);
+        // centre p1 (p0, p1, p2) unless p2 or p3 is the best (then p1, p2, p3)
+        const Mask r = Ops::max(v2, fc) > Ops::max(fa, v1);
+        const T na = Ops::sel(r, p1, ta), nfa = Ops::sel(r, v1, fa);
+        const T nb = Ops::sel(r, p2, p1), nfb = Ops::sel(r, v2, v1);
+        const T nc = Ops::sel(r, tc, p2), nfc = Ops::sel(r, fc, v2);
+        ta = Ops::sel(ok, na, ta), fa = Ops::sel(ok, nfa, fa);
+        tb = Ops::sel(ok, nb, tb), fb = Ops::sel(ok, nfb, fb);
+        tc = Ops::sel(ok, nc, tc), fc = Ops::sel(ok, nfc, fc);
+      }
+    }
+  }
+};
+
+/// The last entry into {b <= 0} within an accepted step [t_old, t_new] whose end
+/// is inside (b[n_points - 1] <= 0), from b at the scan points theta_k (as
+/// StepPeaks): the root, by the Illinois method on b along the step (at(t)),
+/// between the last scan point outside (not b <= 0) and the next one; -inf if
+/// every scan point is inside. A non-finite b outside gives the next point.
+template <class Ops>
+struct BandEntry {
+  using R = Rules<Ops>;
+  static constexpr int n_points = R::n_scan + 2;
+
+  template <class At>
+  static double last(double t_old, double t_new, const double (&b)[n_points], At&& at) {
+    for (int k = n_points - 2; k >= 0; --k) {
+      if (b[k] <= 0) continue;
+      const double ta = k == 0 ? t_old : R::scan_point(t_old, t_new, k), tb = R::scan_point(t_old, t_new, k + 1);
+      if (!Ops::finite(b[k])) return tb;
+      return illinois(ta, tb, b[k], b[k + 1], at);
+    }
+    return -__builtin_inf();
   }
 };
 

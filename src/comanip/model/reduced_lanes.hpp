@@ -49,6 +49,10 @@ struct Problem : Numerics {
   SignalSpec v_o, phi_dot;                      ///< (3), (14)
   double level;                                 ///< c*; <= 0: no certified-set event
   bool ideal_sensing;                           ///< no f = 0 event
+  /// Keep the ROA classifier's peaks and band entry per step (LaneOutcome::peak,
+  /// last_out; model/roa_terms.hpp) with these tolerances and d; off: the runner keeps none.
+  bool monitor;
+  double tol_eps, tol_d, d;
 };
 
 /// State (eps1, eps2, delta_hat, phi_o), events as above.

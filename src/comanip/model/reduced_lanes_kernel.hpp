@@ -22,6 +22,7 @@
 #include "comanip/integrate/lane_runner.hpp"
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced_terms.hpp"
+#include "comanip/model/roa_terms.hpp"
 
 namespace comanip {
 /// The model's closed forms on lanes: a condition is a lane mask and both
@@ -66,19 +67,37 @@ struct NumberOps<batch::COMANIP_LANE_NS::IVT<R>> {
 
 namespace comanip::batch::COMANIP_LANE_NS {
 namespace {
+/// model/roa_terms.hpp's max and |.| on the lanes' intervals: the hull of their values.
+template <bool R>
+[[gnu::always_inline]] inline IVT<R> larger(const IVT<R>& a, const IVT<R>& b) {
+  return {vmax(a.lo, b.lo), vmax(a.hi, b.hi)};
+}
+template <bool R>
+[[gnu::always_inline]] inline IVT<R> magnitude(const IVT<R>& a) {
+  const V m = vmax(vabs(a.lo), vabs(a.hi));
+  return {sel((a.lo > 0) | (a.hi < 0), vmin(vabs(a.lo), vabs(a.hi)), V{}), m};
+}
+}  // namespace
+}  // namespace comanip::batch::COMANIP_LANE_NS
+
+namespace comanip::batch::COMANIP_LANE_NS {
+namespace {
 
 /// A motion signal (model/signal.hpp) per lane at its time t (lane_simd.hpp's signal_at).
-[[gnu::always_inline]] inline V signal(const SignalSpec& s, V t) { return signal_at(s.kind == 1, s.kind == 2, s, t); }
+[[gnu::always_inline]] inline V signal(const SignalSpec& s, V t, V* rate = nullptr) {
+  return signal_at(s.kind == 1, s.kind == 2, s, t, rate);
+}
 
 /// The reduced closed loop (17), (33)-(39) with RoaModel's events on lanes.
 struct ReducedLanes {
   static constexpr int N = 4;      ///< state: eps1, eps2, delta_hat, phi_o
   static constexpr int NE = 5;     ///< events: cos eps1, cos eps2, delta_hat, f, V_w - c*
-  static constexpr int NA = 4;     ///< kept with the events: sin eps1, sin eps2, phi_dot^d, v_o^d
+  static constexpr int NA = 8;     ///< kept with the events: sin eps1, sin eps2, phi_dot^d, v_o^d, their rates, the peaks' quantities
+  static constexpr int NQ = 2;     ///< the classifier's peaks (model/roa_terms.hpp): max |df_i|, max ||v_i^r||^2
   static constexpr int NB = 3;     ///< the components the events depend on: eps1, eps2, delta_hat
   static constexpr int n_aux = 6;  ///< Observe's aux: cos eps1, sin eps1, cos eps2, sin eps2, v_o^d, phi_dot^d
   static constexpr bool has_screen = true;
-  enum : int { sin1, sin2, phid_at, vo_at };  ///< G::a
+  enum : int { sin1, sin2, phid_at, vo_at, phid_rate, vo_rate, q_df, q_speed };  ///< G::a
   using S = Vec<N>;
   using G = Ev<NE, NA>;
   using Box = Vec<N>;
@@ -104,7 +123,8 @@ struct ReducedLanes {
   /// if g is given, the events there: one sin and cos per angle for both, from
   /// those at the step's start if ref is given (near_sincos).
   [[gnu::always_inline]] inline void eval(V t, const S& x, S& dx, G* g, const Ref* ref = nullptr) const {
-    const V phid = signal(p.phi_dot, t), vo = signal(p.v_o, t);
+    V phid_r, vo_r;
+    const V phid = signal(p.phi_dot, t, g ? &phid_r : nullptr), vo = signal(p.v_o, t, g ? &vo_r : nullptr);
     V c1, s1, c2, s2;
     if (ref) {
       near_sincos(x.v[0], ref->e1, ref->s1, ref->c1, s1, c1);
@@ -129,12 +149,42 @@ struct ReducedLanes {
     g->a[sin2] = s2;
     g->a[phid_at] = phid;
     g->a[vo_at] = vo;
+    g->a[phid_rate] = phid_r;
+    g->a[vo_rate] = vo_r;
     // RoaModel's events (analysis/roa.cpp): ClosedLoopEvents' with f = 1 under ideal sensing, then V_w - c*
-    closed_loop_events(tr, x.v[2], on, [&] { return force_terms(tr, e, fc, Variants::Force::derived, D, over_D).f; },
-                       g->v);
+    const ForceTerms<V> ft = force_terms(tr, e, fc, Variants::Force::derived, D, over_D);
+    closed_loop_events(tr, x.v[2], on, [&] { return ft.f; }, g->v);
+    if (p.monitor) {
+      const RoaPeaks<V> q = roa_peaks(ft, e, fc);
+      g->a[q_df] = q.df;
+      g->a[q_speed] = q.speed_sq;
+    }
     if (p.ideal_sensing) g->v[3] = splat(1.0);
     g->v[4] = level_event(x.v[0], x.v[1], x.v[2], p.delta, p.k_delta, p.level, on);
   }
+
+  /// Whether the runner keeps the classifier's peaks and band entry per step (Problem::monitor).
+  bool monitored() const { return p.monitor; }
+  /// The peaks' quantities at a point from its events (eval() with p.monitor).
+  void peaks(const G& g, V* q) const {
+    q[0] = g.a[q_df];
+    q[1] = g.a[q_speed];
+  }
+  /// The peaks' quantities at (t, x): eval()'s trigonometry and force terms only.
+  [[gnu::always_inline]] inline void peaks_at(V t, const S& x, V* q) const {
+    const V phid = signal(p.phi_dot, t), vo = signal(p.v_o, t);
+    V c1, s1, c2, s2;
+    vsincos(x.v[0], s1, c1);
+    vsincos(x.v[1], s2, c2);
+    const Trig<V> tr{c1, s1, c2, s2};
+    const Errors<V, V> e = reduced_errors(x.v[0], x.v[1], x.v[2], phid, vo);
+    const V D = denominator(tr, fc);
+    const RoaPeaks<V> r = roa_peaks(force_terms(tr, e, fc, Variants::Force::derived, D, NumberOps<V>::over(D)), e, fc);
+    q[0] = r.df;
+    q[1] = r.speed_sq;
+  }
+  /// The convergence band's root function per lane (roa_band, <= 0 inside).
+  V band(const S& x) const { return roa_band(x.v[0], x.v[1], x.v[2], p.tol_eps, p.tol_d, p.d); }
 
   /// The stages' reference from the lanes' current points (their events hold the cosines).
   Ref reference(const S& x, const G& g) const { return {x.v[0], x.v[1], g.v[0], g.a[sin1], g.v[1], g.a[sin2]}; }
@@ -178,8 +228,8 @@ struct ReducedLanes {
     b.dh = widen<R>(x.v[2] - r[2], x.v[2] + r[2]);
     b.tr = {cos_near<T>(g0.v[0], r[0]), sin_near<T>(g0.a[sin1], r[0]), cos_near<T>(g0.v[1], r[1]),
             sin_near<T>(g0.a[sin2], r[1])};
-    b.phid = within<T>(g0.a[phid_at], h, p.phi_dot);
-    b.e = reduced_errors(b.e1, b.e2, b.dh, b.phid, within<T>(g0.a[vo_at], h, p.v_o));
+    b.phid = within<T>(g0.a[phid_at], g0.a[phid_rate], h, p.phi_dot);
+    b.e = reduced_errors(b.e1, b.e2, b.dh, b.phid, within<T>(g0.a[vo_at], g0.a[vo_rate], h, p.v_o));
     b.D = denominator(b.tr, fc);
     b.over_D = NumberOps<T>::over(b.D);
     b.on = p.adapt_enabled ? (t >= p.t_on) & (t < p.t_off) : M{};  // Adaptation::active per lane
@@ -209,6 +259,23 @@ struct ReducedLanes {
     return ok;
   }
 
+  /// Over the box x0 +- R during [t, t + h]: upper bounds qhi on the peaks'
+  /// quantities (roa_peaks on the box's intervals, rounded outward, infinite
+  /// where not finite), and the lanes where every point of the box lies in the
+  /// convergence band (roa_band's interval <= 0).
+  M peak_bound(const G& g0, const S& x, V t, V h, const Box& box, V* qhi) const {
+    const BoxTerms<IV> b = box_terms<IV>(g0, x, t, h, box);
+    const ForceTerms<IV> ft = force_terms(b.tr, b.e, fc, Variants::Force::derived, b.D, b.over_D);
+    const RoaPeaks<IV> q = roa_peaks(ft, b.e, fc);
+    M ok = is_finite(h) & is_finite(g0.a[phid_at]) & is_finite(g0.a[vo_at]);
+    for (int i = 0; i < NB; ++i) ok &= is_finite(x.v[i]) & is_finite(box.v[i]);
+    const V inf = splat(__builtin_inf());
+    qhi[0] = sel(ok & is_finite(q.df.hi), q.df.hi, inf);
+    qhi[1] = sel(ok & is_finite(q.speed_sq.hi), q.speed_sq.hi, inf);
+    const IV bd = roa_band(b.e1, b.e2, b.dh, p.tol_eps, p.tol_d, p.d);
+    return ok & (bd.hi <= 0);
+  }
+
   /// Upper bounds on |f_i|, i < NB, over the box x0 +- R during the step [t, t + h]:
   /// the magnitudes of the rates as eval() computes them (psi, reduced_rates) on
   /// intervals over that box (box_terms()), IVB: not widened for rounding, which
@@ -225,16 +292,21 @@ struct ReducedLanes {
     return K;
   }
 
-  /// The values a motion signal can take within h of where it is v: a sinusoid
-  /// moves at most |amplitude omega| h; constants and steps do not move within
-  /// a step (a step's time is a segment end).
+  /// The values a motion signal can take during [t, t + h] (h >= 0) where it is v
+  /// and its rate is v' at t (eval() keeps both with the events): a sinusoid
+  /// s(t + u) = v + v' u + s''(xi) u^2 / 2 with |s''| <= |a| omega^2 (Taylor's
+  /// theorem), within its own range value -+ |a|; v' = a omega cos(omega t + phase)
+  /// from the lanes' cosine (its error, 2.3e-16, far below the widening);
+  /// constants and steps do not move within a step (a step's time is a segment end).
   template <class T>
-  static T within(V v, V h, const SignalSpec& s) {
+  static T within(V v, V rate, V h, const SignalSpec& s) {
     constexpr bool R = std::is_same_v<T, IV>;
     if (s.kind != 1) return widen<R>(v, v);
-    const double rate = s.amplitude * s.omega;
-    const V dv = (rate < 0 ? -rate : rate) * vabs(h);
-    return widen<R>(v - dv, v + dv);
+    const double a = s.amplitude < 0 ? -s.amplitude : s.amplitude;
+    const V move = rate * h, bend = 0.5 * a * s.omega * s.omega * h * h;
+    const V lo = vmax(v + vmin(move, V{}) - bend, splat(s.value - a));
+    const V hi = vmin(v + vmax(move, V{}) + bend, splat(s.value + a));
+    return widen<R>(lo, hi);
   }
 };
 
