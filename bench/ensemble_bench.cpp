@@ -23,7 +23,9 @@ namespace {
 
 // dt_out = 60: no output grid, the final state only; the ensemble and bare
 // cases also run with the sweeps' default grid (dense = 1: dt_out 0.05 s, 1200
-// samples per trajectory, each observed by the sweep engine).
+// samples per trajectory). The sweep engine (RoaSweep) takes its peaks from
+// every step with the explicit methods and observes no grid, so for them
+// dense = 1 changes only the bare runs; CVODE's sweep still samples the grid.
 Config settings(bool dense = false) {
   Config c = scenario("fig8");
   c.integrator.horizon = 60.0;

@@ -25,6 +25,12 @@ Prints, and writes to OUT_DIR:
                        trajectories on the same starts, thread scaling, and
                        the time of the right-hand-side evaluations alone
                        (the arithmetic limit) against a whole trajectory
+  sweep.csv            the sweep a user runs (the whole `comanip roa` process,
+                       one thread, DOP853, fig8, 50000 starts in |eps_i| <=
+                       28.65 deg, d_hat in [0.3, 0.8] m, horizon 60 s) with its
+                       default output grid and with dt_out = 60 s, against
+                       SciPy's solve_ivp RK45 on the first SWEEP_PEER_STARTS of
+                       the same starts (same equations, rtol 1e-8, atol 1e-10)
 Usage: bench/peers.py BUILD_DIR BENCH_JSON OUT_DIR
   BENCH_JSON: ensemble_bench --benchmark_format=json output of the same run
   (bench/run.sh does both).
@@ -42,6 +48,9 @@ import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
 RTOLS = [1e-4, 1e-6, 1e-8, 1e-10]
+SWEEP = ["roa", "--samples", "50000", "--eps1-deg=-28.65:28.65", "--eps2-deg=-28.65:28.65", "--d-hat", "0.3:0.8",
+         "--no-stop-certified", "--set", "integrator.horizon=60", "--set", "run.integrator=dop853"]
+SWEEP_PEER_STARTS = 40
 HORIZON = 60.0
 AGREE = 1e-5  # |peer - comanip| at rtol 1e-8: global error ~ 1e3 rtol on this loop
 
@@ -133,6 +142,47 @@ def peer_runs(model, rtol):
         return y[-1]
     return {"scipy RK45": ivp("RK45"), "scipy DOP853": ivp("DOP853"), "scipy LSODA": ivp("LSODA"),
             "scipy odeint": lsoda_odeint}
+
+
+def sweep_runs(comanip, out_dir):
+    """The whole `comanip roa` process, one thread, default grid and dt_out = 60 s:
+    seconds per trajectory (the fastest of 3 runs each, alternating), and the starts."""
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    best = {"default": math.inf, "dt_out=60": math.inf}
+    out = os.path.join(out_dir, "sweep-rows.csv")
+    for _ in range(3):
+        for name, extra in (("default", []), ("dt_out=60", ["--set", "integrator.dt_out=60"])):
+            print(f"peers: comanip {' '.join(SWEEP)} {' '.join(extra)}", file=sys.stderr)
+            t0 = time.perf_counter()
+            subprocess.run([comanip, *SWEEP, *extra, "--out", out], check=True, env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            best[name] = min(best[name], time.perf_counter() - t0)
+    meta, rows = {}, []
+    with open(out) as f:
+        for line in f:
+            if line.startswith("# "):
+                key, _, value = line[2:].partition(": ")
+                meta[key] = value.strip()
+            else:
+                rows.append(line)
+    starts = [(math.radians(float(r["eps1_deg"])), math.radians(float(r["eps2_deg"])), float(r["d_hat"]))
+              for r in csv.DictReader(rows)]
+    n = len(starts)
+    return {k: v / n for k, v in best.items()}, meta, starts
+
+
+def sweep_peer(meta, starts):
+    """SciPy RK45 on the sweep's first starts: seconds per trajectory (mean over them, each timed alone)."""
+    model = Reduced(meta)
+    total = 0.0
+    for e1, e2, dh in starts[:SWEEP_PEER_STARTS]:
+        model.x0 = [e1, e2, 1.0 / dh, 0.0]
+        t0 = time.perf_counter()
+        s = solve_ivp(model.rhs, (0.0, HORIZON), model.x0, method="RK45", rtol=1e-8, atol=1e-10)
+        total += time.perf_counter() - t0
+        if s.status != 0:
+            sys.exit(f"peers: solve_ivp RK45 failed on a sweep start: {s.message}")
+    return total / min(len(starts), SWEEP_PEER_STARTS)
 
 
 def bench_results(path):
@@ -288,6 +338,18 @@ def main():
         speed.append([f"RK45 at the {b} rhs-only limit (max ratio with {rec['rhs_evals']:.0f} rhs)",
                       f"{t8['scipy RK45'] / (rec['rhs_evals'] * rhs_lane):.0f}"])
     write_csv(os.path.join(out_dir, "speed.csv"), ["figure", "value"], speed)
+
+    # the sweep a user runs, whole process, against SciPy RK45 on the same starts
+    per, meta, starts = sweep_runs(comanip, out_dir)
+    rk45 = sweep_peer(meta, starts)
+    sweep = [["comanip roa, default output grid: us per trajectory (whole process, 1 thread)", f"{per['default'] * 1e6:.2f}"],
+             ["comanip roa, dt_out = 60 s: us per trajectory", f"{per['dt_out=60'] * 1e6:.2f}"],
+             ["default / dt_out = 60 s", f"{per['default'] / per['dt_out=60']:.3f}"],
+             [f"scipy RK45 on the first {SWEEP_PEER_STARTS} starts: ms per trajectory", f"{rk45 * 1e3:.2f}"],
+             ["scipy RK45 / comanip roa (default)", f"{rk45 / per['default']:.0f}"],
+             ["scipy RK45 / comanip roa (dt_out = 60 s)", f"{rk45 / per['dt_out=60']:.0f}"]]
+    write_csv(os.path.join(out_dir, "sweep.csv"), ["figure", "value"], sweep)
+    speed += sweep
     print()
     print("| comanip | value |")
     print("|---|---:|")

@@ -419,9 +419,10 @@ TEST_P(LaneMethod, TheEventScreenChangesNothing) {
       }
       // All lanes of a register must pass for their interior points to be
       // skipped; DOP853's dense stages are counted per lane. Over this box the
-      // screen clears 76-95 % of Dormand-Prince's steps but only 3.5-6 % of
-      // DOP853's (55 % at k_delta = 1): its bounds on |f| at the dense stages
-      // are loose for the longer steps (47 of 52 on the fig8 run, bench/).
+      // screen clears 75-98 % of Dormand-Prince's steps but only 8-22 % of
+      // DOP853's (87 % at k_delta = 1; 3.5-6 % and 55 % before the boxes'
+      // sinusoid range came from its rate, 2026-12-24): its bounds on |f| at the
+      // dense stages are loose for the longer steps.
       // (The peaks' and band's searches need the dense output and the interior
       // points in more steps: no such floor with the monitor.)
       if (GetParam() == Backend::dop853 && !monitor) {

@@ -42,36 +42,38 @@ TEST(StepPeaks, FindsAParabolasMaximumWherever) {
 
 // A smooth non-polynomial bump, q = exp(-(theta - c)^2 / w^2), as wide as the
 // step (w = 1; at rtol 1e-8 a method's step is a small part of the time its
-// state changes over): after n_refine = 4 parabolic steps the peak is found to
-// rounding wherever it lies in the step, c = 0, 0.03, ..., 0.96 (an independent
-// Python run of the same rule: largest shortfall 1.3e-15). Next to an end the
-// rule can stop short: c = 0.99 gives q(1) = 1 - 1e-4 (the parabola through the
-// last three points peaks beyond the end), which is why the classifier's test
-// holds its rows against an output grid too.
+// state changes over): the peak is found to within 2e-12 wherever it lies in
+// the step, c = 0, 0.03, ..., 0.99 (the search stops where a vertex moves less
+// than theta_tol = 1e-6: measured 9.2e-13), next to an end too (there the
+// parabola through the end's three samples peaks beyond the end, and the one
+// through the end, the point halfway and the neighbour does not: without it
+// c = 0.99 gave q(1) = 1 - 1e-4).
 TEST(StepPeaks, RefinesASmoothBump) {
   double worst = 0;
-  for (int i = 0; i <= 32; ++i) {
+  for (int i = 0; i <= 33; ++i) {
     const double c = 0.03 * i;
     auto q = [c](double th) { return std::exp(-(th - c) * (th - c)); };
     const double gap = 1.0 - search(q);
     EXPECT_GE(gap, 0) << c;
-    EXPECT_LE(gap, 8 * std::numeric_limits<double>::epsilon()) << c;
+    EXPECT_LE(gap, 2e-12) << c;  // a vertex within theta_tol = 1e-6 ends the search: |q''| / 2 theta_tol^2 = 1e-12
     worst = std::max(worst, gap);
   }
   std::printf("largest shortfall %.3g\n", worst);
-  auto edge = [](double th) { return std::exp(-(th - 0.99) * (th - 0.99)); };
-  EXPECT_NEAR(search(edge), edge(1.0), 1e-15);  // the rule's known blind spot, pinned
 }
 
-// Where the maximum is an end and the function is monotone or convex, no vertex
-// is concave and inside: the peak is the end's value and nothing more is evaluated.
-TEST(StepPeaks, AnEndMaximumNeedsNoSearch) {
+// Where the maximum is an end and the function is monotone or convex, the point
+// halfway to the end's neighbour is smaller than the end and no vertex is concave
+// and inside: the peak is the end's value after one more evaluation.
+TEST(StepPeaks, AnEndMaximumNeedsOneMorePoint) {
   int evals = -1;
   EXPECT_EQ(search([](double th) { return 1.0 + th; }, &evals), 2.0);
-  EXPECT_EQ(evals, 0);
+  EXPECT_EQ(evals, 1);
   auto convex = [](double th) { return (th - 0.3) * (th - 0.3); };
   EXPECT_EQ(search(convex, &evals), convex(1.0));
-  EXPECT_EQ(evals, 0);
+  EXPECT_EQ(evals, 1);
+  auto falling = [](double th) { return 3.0 - th; };
+  EXPECT_EQ(search(falling, &evals), 3.0);
+  EXPECT_EQ(evals, 1);
 }
 
 // A peak between the last interior sample and the end (the best sample is the

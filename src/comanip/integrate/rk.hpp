@@ -172,7 +172,9 @@ struct EventScan {
 /// classifier's peaks, taken from the step instead of an output grid). The
 /// quantities are first taken at the step's scan points theta_k = k / 4,
 /// k = 0 .. 4 (its ends and rk::Rules' n_scan interior points, where the event
-/// scan takes the events); then, for each quantity, n_refine times: the vertex
+/// scan takes the events); where an end is the best of them, also halfway
+/// between it and its neighbour (theta = 1/8 or 7/8), and the search starts
+/// from those three; then, for each quantity, n_refine times: the vertex
 /// of the parabola through the best point seen and its two neighbours (of the
 /// sorted points seen; an end's two nearest where the best is an end), where
 /// that parabola is concave and its vertex lies strictly between them and more
@@ -228,6 +230,22 @@ struct StepPeaks {
         fc = Ops::sel(at, q[k + 1][j], fc);
       }
       T ta = (c - 1.0) * s, tb = c * s, tc = (c + 1.0) * s;
+      // an end the best sample: the peak may lie between it and its neighbour, where
+      // the parabola through the end's three samples (peaking beyond the end) does not
+      // look; the parabola through the end, its neighbour and the point halfway does
+      const Mask last = kb == static_cast<double>(n_points - 1), end = m[j] & ((kb == 0.0) | last);
+      if (Ops::any(end)) {
+        const T th = Ops::sel(last, T(1.0 - 0.5 * s), T(0.5 * s));
+        T qh[NQ];
+        q_at(th, qh);
+        for (int i = 0; i < NQ; ++i) peak[i] = Ops::sel(end & m[i], Ops::max(peak[i], qh[i]), peak[i]);
+        const Mask in = end;
+        const T ea = Ops::sel(last, T(1.0 - s), T(0.0)), ec = Ops::sel(last, T(1.0), T(s));
+        const T fea = Ops::sel(last, q[n_points - 2][j], q[0][j]), fec = Ops::sel(last, q[n_points - 1][j], q[1][j]);
+        ta = Ops::sel(in, ea, ta), fa = Ops::sel(in, fea, fa);
+        tb = Ops::sel(in, th, tb), fb = Ops::sel(in, qh[j], fb);
+        tc = Ops::sel(in, ec, tc), fc = Ops::sel(in, fec, fc);
+      }
       for (int it = 0; it < n_refine; ++it) {
         Mask ok;
         const T u = vertex(ta, fa, tb, fb, tc, fc, ok);
