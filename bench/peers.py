@@ -55,6 +55,19 @@ HORIZON = 60.0
 AGREE = 1e-5  # |peer - comanip| at rtol 1e-8: global error ~ 1e3 rtol on this loop
 
 
+def read_csv(path):
+    """A comanip CSV: its '# key: value' metadata and its rows as dicts."""
+    meta, rows = {}, []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("# "):
+                key, _, value = line[2:].partition(": ")
+                meta[key] = value.strip()
+            else:
+                rows.append(line)
+    return meta, list(csv.DictReader(rows))
+
+
 def comanip_run(comanip, backend, rtol, extra=()):
     """comanip simulate's final state and metadata for fig8 at rtol."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,15 +77,7 @@ def comanip_run(comanip, backend, rtol, extra=()):
                         "--set", f"integrator.rtol={rtol!r}", "--set", f"integrator.atol={rtol / 100!r}",
                         "--set", "integrator.max_steps=10000000", *extra, "--out", out],
                        check=True, stderr=subprocess.DEVNULL)
-        meta, rows = {}, []
-        with open(out) as f:
-            for line in f:
-                if line.startswith("# "):
-                    key, _, value = line[2:].partition(": ")
-                    meta[key] = value.strip()
-                else:
-                    rows.append(line)
-        table = list(csv.DictReader(rows))
+        meta, table = read_csv(out)
     last = table[-1]
     if meta["status"] != "completed" or abs(float(last["t"]) - HORIZON) > 1e-9:
         sys.exit(f"peers: comanip {backend} did not complete: {meta.get('status_message')}")
@@ -157,16 +162,8 @@ def sweep_runs(comanip, out_dir):
             subprocess.run([comanip, *SWEEP, *extra, "--out", out], check=True, env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             best[name] = min(best[name], time.perf_counter() - t0)
-    meta, rows = {}, []
-    with open(out) as f:
-        for line in f:
-            if line.startswith("# "):
-                key, _, value = line[2:].partition(": ")
-                meta[key] = value.strip()
-            else:
-                rows.append(line)
-    starts = [(math.radians(float(r["eps1_deg"])), math.radians(float(r["eps2_deg"])), float(r["d_hat"]))
-              for r in csv.DictReader(rows)]
+    meta, rows = read_csv(out)
+    starts = [(math.radians(float(r["eps1_deg"])), math.radians(float(r["eps2_deg"])), float(r["d_hat"])) for r in rows]
     n = len(starts)
     return {k: v / n for k, v in best.items()}, meta, starts
 
