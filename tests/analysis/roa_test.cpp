@@ -396,13 +396,15 @@ GridPeaks grid_peaks(const Config& c, const RoaSpec& spec, double dt_out, double
 // (rk::StepPeaks, rk::BandEntry), not from an output grid: on 128 starts of the
 // ROA study's box, both explicit methods, one trajectory at a time, each row's
 // peaks are at least the largest value on a 0.01 s grid of the same run (the
-// default grid is 0.05 s; measured: never below it) and within 1e-6 below that
-// of a 0.001 s grid (measured: 0 with Dormand-Prince, 1.1e-7 with DOP853, whose
-// steps are longer: a peak next to a step's end, rk::StepPeaks' blind spot), at
+// default grid is 0.05 s; measured: never below it) and within 1e-9 below that
+// of a 0.001 s grid (a bound chosen from the measurement, not derived: 0 with
+// Dormand-Prince, 1.6e-11 with DOP853, whose steps are longer; 1.1e-7 before
+// rk::StepPeaks took the point halfway to an end that is the best sample), at
 // most 1e-3 above it (what the grid misses between its points; measured 1.2e-6), and a
 // converged row's t_converge (the located entry) lies within one grid interval
-// after the grid's last sample outside (or where the grid missed an excursion
-// between its points: counted, printed, and bounded by the test).
+// after the 1 ms grid's last sample outside (not before it: no excursion out of
+// the band that the grid sees is missed between a step's scan points; measured
+// on these 61 rows, not a property of the method).
 class StepPeaksTest : public ::testing::TestWithParam<Backend> {};
 
 TEST_P(StepPeaksTest, AreTheGridsAndNoLess) {
@@ -415,7 +417,7 @@ TEST_P(StepPeaksTest, AreTheGridsAndNoLess) {
   spec.stop_certified = false;  // the run is ReducedModel's to its end or its event
   const auto rows = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
   double short_df = 0, short_speed = 0, over_df = 0, over_speed = 0, conv_gap = 0, short_fine = 0;
-  int compared = 0, converged = 0, missed = 0;
+  int compared = 0, converged = 0;
   for (const RoaRow& r : rows) {
     if (r.fate == Fate::singular) continue;  // the force is unbounded at the end
     auto ref = [&](double dt) {
@@ -432,26 +434,23 @@ TEST_P(StepPeaksTest, AreTheGridsAndNoLess) {
     short_fine = std::max({short_fine, (fine.df - r.peak_df) / fine.df, (fine.speed - r.peak_speed) / fine.speed});
     EXPECT_GE(r.peak_df, g.df * (1 - 1e-12)) << r.index;
     EXPECT_GE(r.peak_speed, g.speed * (1 - 1e-12)) << r.index;
-    EXPECT_GE(r.peak_df, fine.df * (1 - 1e-6)) << r.index;
-    EXPECT_GE(r.peak_speed, fine.speed * (1 - 1e-6)) << r.index;
+    EXPECT_GE(r.peak_df, fine.df * (1 - 1e-9)) << r.index;
+    EXPECT_GE(r.peak_speed, fine.speed * (1 - 1e-9)) << r.index;
     EXPECT_LE(r.peak_df, fine.df * (1 + 1e-3)) << r.index;
     EXPECT_LE(r.peak_speed, fine.speed * (1 + 1e-3)) << r.index;
     if (r.fate == Fate::converged) {
       ++converged;
       const double gap = r.t_converge - fine.last_out;  // in (0, 0.001] unless the steps missed an excursion
-      if (gap <= 0) ++missed;
-      else conv_gap = std::max(conv_gap, gap);
+      conv_gap = std::max(conv_gap, gap);
+      EXPECT_GT(gap, 0) << r.index << ": an excursion out of the band between a step's scan points";
       EXPECT_LE(gap, 0.001 + 1e-9) << r.index;
-      EXPECT_GE(gap, -1.0) << r.index;
     }
   }
   EXPECT_GE(compared, 64);
   EXPECT_GE(converged, 16);
-  EXPECT_LE(missed, converged / 10) << "excursions out of the band between a step's scan points";
   std::printf("%d rows: peaks short of the 0.01 s grid by <= %.3g (df), %.3g (speed) relative, of the 0.001 s grid "
-              "by <= %.3g; above it by <= %.3g, %.3g; %d converged, t_converge - last 0.001 s sample outside <= %.3g s, "
-              "%d excursions the steps' scan points missed\n",
-              compared, short_df, short_speed, short_fine, over_df, over_speed, converged, conv_gap, missed);
+              "by <= %.3g; above it by <= %.3g, %.3g; %d converged, t_converge - last 0.001 s sample outside <= %.3g s\n",
+              compared, short_df, short_speed, short_fine, over_df, over_speed, converged, conv_gap);
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, StepPeaksTest, ::testing::Values(Backend::odeint, Backend::dop853),

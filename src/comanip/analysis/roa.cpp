@@ -262,6 +262,7 @@ CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sens
   return c;
 }
 
+namespace {
 /// The options a sweep integrates with: the explicit Runge-Kutta backends take
 /// the peaks and the band entry from every step (RowRecorder::step), so they
 /// need no output grid (dt_out = horizon: the start and the end are observed);
@@ -270,6 +271,7 @@ IntegratorOptions sweep_options(IntegratorOptions opt, Backend b) {
   if (b != Backend::cvode) opt.dt_out = opt.horizon;
   return opt;
 }
+}  // namespace
 
 struct RoaClassifier::Impl {
   ModelParams p;

@@ -489,7 +489,7 @@ class Runner {
       ok = screen(g0, t, h, box);
       if (monitored()) {
         // the peaks' and band's box: the scan points' doubled (not a bound on the dense
-        // output between them, which DOP853's stage bounds do not give; docs/performance.md)
+        // output between them, which DOP853's stage bounds do not give; docs/architecture.md)
         Box whole = box;
         for (int i = 0; i < NB; ++i) whole.v[i] = 2.0 * box.v[i];
         mon = monitor_need(acc, g0, t, h, &whole);

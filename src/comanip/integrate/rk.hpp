@@ -239,12 +239,11 @@ struct StepPeaks {
         T qh[NQ];
         q_at(th, qh);
         for (int i = 0; i < NQ; ++i) peak[i] = Ops::sel(end & m[i], Ops::max(peak[i], qh[i]), peak[i]);
-        const Mask in = end;
         const T ea = Ops::sel(last, T(1.0 - s), T(0.0)), ec = Ops::sel(last, T(1.0), T(s));
         const T fea = Ops::sel(last, q[n_points - 2][j], q[0][j]), fec = Ops::sel(last, q[n_points - 1][j], q[1][j]);
-        ta = Ops::sel(in, ea, ta), fa = Ops::sel(in, fea, fa);
-        tb = Ops::sel(in, th, tb), fb = Ops::sel(in, qh[j], fb);
-        tc = Ops::sel(in, ec, tc), fc = Ops::sel(in, fec, fc);
+        ta = Ops::sel(end, ea, ta), fa = Ops::sel(end, fea, fa);
+        tb = Ops::sel(end, th, tb), fb = Ops::sel(end, qh[j], fb);
+        tc = Ops::sel(end, ec, tc), fc = Ops::sel(end, fec, fc);
       }
       for (int it = 0; it < n_refine; ++it) {
         Mask ok;
