@@ -17,11 +17,12 @@ namespace {
 using Peaks1 = rk::StepPeaks<ScalarOps, 1>;
 constexpr int n = Peaks1::n_points;
 
-/// The peak StepPeaks finds for q on [0, 1], and how many points it evaluated besides the samples.
-double search(const std::function<double(double)>& q, int* evals = nullptr) {
+/// The peak StepPeaks finds for q on [0, 1] from a peak so far of peak0, and how
+/// many points it evaluated besides the samples.
+double search(const std::function<double(double)>& q, int* evals = nullptr, double peak0 = 0) {
   double s[n][1];
   for (int k = 0; k < n; ++k) s[k][0] = q(static_cast<double>(k) / (n - 1));
-  double peak = 0;
+  double peak = peak0;
   int count = 0;
   Peaks1::search({true}, s, [&](double th, double* out) {
     ++count;
@@ -120,6 +121,47 @@ TEST(StepPeaks, KeepsALargerPeakAndHonoursTheMask) {
   }, pk);
   EXPECT_EQ(pk[0], 0.25);
   EXPECT_NEAR(pk[1], 2.0, 1e-15);
+}
+
+// A step whose samples cannot reach the peak so far is not searched: q = 1 -
+// 3 (theta - 0.4)^2 has samples up to 0.97 and second differences 0.375, so
+// from a peak of 1.5 (> 0.97 + 0.375) nothing is evaluated; from 1.3 the
+// search runs (and finds nothing above 1.3), from 0.999 it finds q's maximum 1.
+TEST(StepPeaks, LeavesOutAStepThatCannotReachThePeak) {
+  auto q = [](double th) { return 1.0 - 3.0 * (th - 0.4) * (th - 0.4); };
+  int evals = -1;
+  EXPECT_EQ(search(q, &evals, 1.5), 1.5);
+  EXPECT_EQ(evals, 0);
+  EXPECT_EQ(search(q, &evals, 1.3), 1.3);
+  EXPECT_GT(evals, 0);
+  EXPECT_NEAR(search(q, &evals, 0.999), 1.0, 8 * std::numeric_limits<double>::epsilon());
+}
+
+// ... and the rule hides nothing the search finds: for bumps exp(-(theta -
+// c)^2 / w^2) as narrow as a fifth of the step, c from -0.2 to 1.2, from a
+// peak so far between the best sample and the search's own maximum (from a
+// peak of 0, which nothing is left out for), the search ends at that maximum
+// bit for bit. (Narrower, w = 0.15, the excess over the best sample reaches
+// the second differences: a bump between two samples.)
+TEST(StepPeaks, TheRuleHidesNothingTheSearchFinds) {
+  int checked = 0;
+  for (double w : {1.0, 0.5, 0.3, 0.2}) {
+    for (int i = 0; i <= 140; ++i) {
+      const double c = -0.2 + 0.01 * i;
+      auto q = [c, w](double th) { return std::exp(-(th - c) * (th - c) / (w * w)); };
+      double best = 0;
+      for (int k = 0; k < n; ++k) best = std::max(best, q(static_cast<double>(k) / (n - 1)));
+      const double found = search(q);
+      if (!(found > best)) continue;  // the maximum is a sample
+      for (double f : {0.5, 0.1, 0.01}) {
+        const double from = found - f * (found - best);
+        EXPECT_EQ(search(q, nullptr, from), std::max(from, found)) << "w " << w << " c " << c << " f " << f;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 1000);
+  std::printf("%d cases\n", checked);
 }
 
 // The band's last entry: b(t) = (t - 0.7)^2 - 0.01 is outside (> 0) before 0.6

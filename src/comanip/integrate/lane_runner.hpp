@@ -610,7 +610,7 @@ class Runner {
     // one lane at a time only where an event was crossed or a step underflowed
     const M visit = (acc & crossed) | (rejected & !(L_.dt > Rules::min_step(L_.t_new)));
     if (any(visit)) visit_lanes(visit, acc, fin, g0, gs, h, x_try);
-    if (monitored()) monitor(acc & !ended_, g0, xs, gs);
+    if (monitored()) monitor(acc & !ended_, xs, gs);
   }
 
   /// settle()'s lanes one at a time: an accepted step with a sign change (scan),
@@ -662,15 +662,18 @@ class Runner {
       if (!monitored()) return M{};
       M inside{};
       for (M& m : need_q_) m = acc;
+      m_.peaks(g0, q_ends_[0]);
+      m_.peaks(L_.g, q_ends_[1]);
+      b_ends_[0] = m_.band(L_.x_old);
+      b_ends_[1] = m_.band(L_.x);
       if (box) {
-        V qhi[NQ], q0[NQ], q1[NQ];
+        V qhi[NQ];
         inside = m_.peak_bound(g0, L_.x_old, vmin(t, L_.t_left), h, *box, qhi);
-        m_.peaks(g0, q0);
-        m_.peaks(L_.g, q1);
-        for (int j = 0; j < NQ; ++j) need_q_[j] = acc & !(qhi[j] <= vmax(L_.peak[j], vmax(q0[j], q1[j])));
+        for (int j = 0; j < NQ; ++j)
+          need_q_[j] = acc & !(qhi[j] <= vmax(L_.peak[j], vmax(q_ends_[0][j], q_ends_[1][j])));
       }
-      const M starts_out = !(m_.band(L_.x_old) <= 0), leaves = !inside;
-      need_b_ = acc & (m_.band(L_.x) <= 0) & (starts_out | leaves);
+      const M starts_out = !(b_ends_[0] <= 0), leaves = !inside;
+      need_b_ = acc & (b_ends_[1] <= 0) & (starts_out | leaves);
     }
     return monitor_wants();
   }
@@ -682,17 +685,21 @@ class Runner {
   }
 
   /// After the event scan: the peaks and band entry of the lanes in mon (accepted,
-  /// not ended), from the step's ends and, where monitor_need() asked for them, its
+  /// not ended), from the step's ends (monitor_need() took the quantities and the
+  /// band there) and, where monitor_need() asked for them, its
   /// scan points (xs, gs: the states and events there, which settle() evaluated
   /// for those lanes) and rk::StepPeaks' search.
-  void monitor(M mon, const G& g0, const S* xs, const G* gs) {
+  void monitor(M mon, const S* xs, const G* gs) {
     if constexpr (NQ > 0) {
       V q[Peaks::n_points][NQ], b[Peaks::n_points];
       constexpr int e = Peaks::n_points - 1;
-      m_.peaks(g0, q[0]);
-      m_.peaks(L_.g, q[e]);
-      for (int j = 0; j < NQ; ++j) L_.peak[j] = sel(mon, vmax(vmax(L_.peak[j], q[0][j]), q[e][j]), L_.peak[j]);
-      b[e] = m_.band(L_.x);
+      for (int j = 0; j < NQ; ++j) {
+        q[0][j] = q_ends_[0][j];
+        q[e][j] = q_ends_[1][j];
+        L_.peak[j] = sel(mon, vmax(vmax(L_.peak[j], q[0][j]), q[e][j]), L_.peak[j]);
+      }
+      b[0] = b_ends_[0];
+      b[e] = b_ends_[1];
       L_.last_out = sel(mon & !(b[e] <= 0), L_.t_new, L_.last_out);
       M nq[NQ], any_q{};
       for (int j = 0; j < NQ; ++j) {
@@ -701,7 +708,6 @@ class Runner {
       }
       const M nb = mon & need_b_;
       if (!any(any_q | nb)) return;
-      b[0] = m_.band(L_.x_old);
       for (int k = 1; k < e; ++k) {
         b[k] = m_.band(xs[k - 1]);
         m_.peaks(gs[k - 1], q[k]);
@@ -839,6 +845,7 @@ class Runner {
   bool final_at_start_ = false;
   M ended_{};              ///< lanes whose run ended in this step's settle()
   M need_q_[NQ > 0 ? NQ : 1]{}, need_b_{};  ///< monitor_need()'s answer for this step (per quantity, band)
+  V q_ends_[2][NQ > 0 ? NQ : 1]{}, b_ends_[2]{};  ///< monitor_need()'s quantities and band at the step's ends
   Lanes<N, G> L_{};
 };
 

@@ -184,6 +184,16 @@ struct EventScan {
 /// evaluation gives every quantity, and every value seen counts for its peak.
 /// So a peak is the largest value at the points evaluated: a maximum of the
 /// dense output found by a search, not a bound on it.
+///
+/// A quantity is not searched where its samples show the search cannot reach
+/// the peak: between two samples delta = 1/4 apart, q exceeds the larger of
+/// them by at most delta^2 max|q''| / 8 (the linear interpolant's error), and
+/// the search's first parabola adds at most |d2| / 8 to the best sample (d2
+/// its second difference, fb >= fa, fc: (fc - fa)^2 / (8 |d2|) <= |d2| / 8).
+/// With D2 the largest |second difference| of the five samples (an estimate
+/// of delta^2 max|q''|), a lane whose best sample + D2 is below its peak (set
+/// by another step) is left out: eight times the estimate's own margin. This
+/// is an estimate from samples, like the search itself, not a bound.
 template <class Ops, int NQ>
 struct StepPeaks {
   using T = typename Ops::T;
@@ -221,6 +231,11 @@ struct StepPeaks {
         best = Ops::sel(better, q[k][j], best);
         kb = Ops::sel(better, T(static_cast<double>(k)), kb);
       }
+      // left out: the lanes whose samples cannot reach the peak (see above)
+      T d2 = T(0.0);
+      for (int k = 1; k < n_points - 1; ++k) d2 = Ops::max(d2, Ops::abs(q[k - 1][j] - 2.0 * q[k][j] + q[k + 1][j]));
+      const Mask go = m[j] & !(best + d2 < peak[j]);
+      if (!Ops::any(go)) continue;
       const T c = Ops::min(Ops::max(kb, T(1.0)), T(static_cast<double>(n_points - 2)));
       T fa = q[0][j], fb = q[1][j], fc = q[2][j];
       for (int k = 2; k < n_points - 1; ++k) {
@@ -233,7 +248,7 @@ struct StepPeaks {
       // an end the best sample: the peak may lie between it and its neighbour, where
       // the parabola through the end's three samples (peaking beyond the end) does not
       // look; the parabola through the end, its neighbour and the point halfway does
-      const Mask last = kb == static_cast<double>(n_points - 1), end = m[j] & ((kb == 0.0) | last);
+      const Mask last = kb == static_cast<double>(n_points - 1), end = go & ((kb == 0.0) | last);
       if (Ops::any(end)) {
         const T th = Ops::sel(last, T(1.0 - 0.5 * s), T(0.5 * s));
         T qh[NQ];
@@ -248,7 +263,7 @@ struct StepPeaks {
       for (int it = 0; it < n_refine; ++it) {
         Mask ok;
         const T u = vertex(ta, fa, tb, fb, tc, fc, ok);
-        ok = ok & m[j];
+        ok = ok & go;
         if (!Ops::any(ok)) break;
         T qu[NQ];
         q_at(u, qu);
