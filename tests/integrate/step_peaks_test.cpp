@@ -183,5 +183,33 @@ TEST(BandEntry, LocatesTheLastEntry) {
   EXPECT_EQ(rk::BandEntry<ScalarOps>::last(0.0, 1.0, bs, c), -std::numeric_limits<double>::infinity());
 }
 
+// An excursion out of the band between two scan points, all five inside: b(t) =
+// a - w (t - c)^2 is outside on (c - sqrt(a / w), c + sqrt(a / w)); for c between the
+// third and the fifth sample (0.53 ... 0.97, off the samples 0.5, 0.75, 1) and half widths down to
+// 1e-6 of the step, the entry is found at c + sqrt(a / w) (the parabola through three
+// points of a parabola is that parabola: its vertex is c). Before BandEntry looked
+// between the samples it returned -inf here (the entry missed, t_converge too early).
+TEST(BandEntry, FindsAnExcursionBetweenTheScanPoints) {
+  int found = 0, cases = 0;
+  for (double c = 0.53; c < 0.98; c += 0.02) {
+    if (std::abs(c - 0.75) < 0.015) continue;  // the excursion off the samples
+    for (double half : {1e-2, 1e-4, 1e-6}) {
+      const double w = 20, a = w * half * half;
+      auto b = [&](double t) { return a - w * (t - c) * (t - c); };
+      double bs[n];
+      for (int k = 0; k < n; ++k) bs[k] = b(k == 0 ? 0.0 : rk::Rules<ScalarOps>::scan_point(0.0, 1.0, k));
+      bool inside = true;
+      for (double v : bs) inside = inside && v <= 0;
+      ASSERT_TRUE(inside) << c << " " << half;
+      ++cases;
+      const double r = rk::BandEntry<ScalarOps>::last(0.0, 1.0, bs, b);
+      EXPECT_NEAR(r, c + half, 1e-12) << "c = " << c << ", half width " << half;
+      found += std::abs(r - (c + half)) <= 1e-12;
+    }
+  }
+  EXPECT_EQ(found, cases);
+  EXPECT_GE(cases, 60);
+}
+
 }  // namespace
 }  // namespace comanip

@@ -23,8 +23,9 @@
 //     steps, lies across a root (root_at_underflow);
 //   - a classifier's peaks and band entry from each accepted step instead of an
 //     output grid: StepPeaks (the largest value of some quantities along the
-//     step: at the scan points, then refined by parabolic steps) and band_entry
-//     (the last time a root function b <= 0 was entered within the step).
+//     step: at the scan points, then refined by parabolic steps) and BandEntry
+//     (the last time a root function b <= 0 was entered within the step, an
+//     excursion out of it between two scan points included).
 //
 // The number type comes with its operations as a policy Ops:
 //   using T = ...; using Mask = ...;       a number (double, a register), its condition (bool, a lane mask)
@@ -288,24 +289,78 @@ struct StepPeaks {
 
 /// The last entry into {b <= 0} within an accepted step [t_old, t_new] whose end
 /// is inside (b[n_points - 1] <= 0), from b at the scan points theta_k (as
-/// StepPeaks): the root, by the Illinois method on b along the step (at(t)),
-/// between the last scan point outside (not b <= 0) and the next one; -inf if
-/// every scan point is inside. A non-finite b outside gives the next point.
+/// StepPeaks) and b along the step (at(t)): after the last scan point outside
+/// (not b <= 0), the latest excursion out of the band between two points inside
+/// that excursion() finds, or else the root between that point outside and the
+/// next one, each by the Illinois method; -inf if every scan point is inside and
+/// no excursion is found. A non-finite b outside gives the next point.
+///
+/// An excursion is looked for only between points k, k + 1 where max(b_k, b_k+1)
+/// + D2 >= 0, D2 the samples' largest |second difference| (StepPeaks' rule: b
+/// may rise that far between samples); like StepPeaks' search it is a search on
+/// samples, not a bound: an excursion it does not see is missed.
 template <class Ops>
 struct BandEntry {
   using R = Rules<Ops>;
   static constexpr int n_points = R::n_scan + 2;
+  static constexpr int n_refine = 4;
 
   template <class At>
   static double last(double t_old, double t_new, const double (&b)[n_points], At&& at) {
-    for (int k = n_points - 2; k >= 0; --k) {
-      if (b[k] <= 0) continue;
-      const double ta = k == 0 ? t_old : R::scan_point(t_old, t_new, k), tb = R::scan_point(t_old, t_new, k + 1);
-      if (!Ops::finite(b[k])) return tb;
-      return illinois(ta, tb, b[k], b[k + 1], at);
+    int out = -1;  // the last scan point outside
+    for (int k = n_points - 2; k >= 0 && out < 0; --k)
+      if (!(b[k] <= 0)) out = k;
+    double d2 = 0;
+    for (int k = 1; k < n_points - 1; ++k) {
+      const double v = Ops::abs(b[k - 1] - 2.0 * b[k] + b[k + 1]);
+      if (Ops::finite(v)) d2 = Ops::max(d2, v);
     }
-    return -__builtin_inf();
+    for (int k = n_points - 2; k > out; --k) {  // between two points inside, the latest first
+      if (Ops::max(b[k], b[k + 1]) + d2 < 0) continue;
+      const double ta = point(t_old, t_new, k), tb = point(t_old, t_new, k + 1);
+      double fe = 0;
+      const double te = excursion(ta, b[k], tb, b[k + 1], at, fe);
+      if (te == te) return illinois(te, tb, fe, b[k + 1], at);
+    }
+    if (out < 0) return -__builtin_inf();
+    const double ta = point(t_old, t_new, out), tb = point(t_old, t_new, out + 1);
+    if (!Ops::finite(b[out])) return tb;
+    return illinois(ta, tb, b[out], b[out + 1], at);
   }
+
+  /// A time in (ta, tb) where b > 0 (fe: b there), between two points inside (fa, fb <= 0):
+  /// b at the midpoint, then at up to n_refine vertices of the parabola through the three
+  /// points around the largest b so far (as StepPeaks' search); NaN where none is outside.
+  template <class At>
+  static double excursion(double ta, double fa, double tb, double fb, At&& at, double& fe) {
+    double p0 = ta, f0 = fa, p2 = tb, f2 = fb, p1 = 0.5 * (ta + tb), f1 = at(p1);
+    for (int it = 0;; ++it) {
+      if (f1 > 0) {
+        fe = f1;
+        return p1;
+      }
+      if (it == n_refine) break;
+      const double s1 = (f1 - f0) / (p1 - p0), s2 = (f2 - f1) / (p2 - p1);
+      if (!(s1 > s2)) break;  // not concave: no vertex to look at
+      const double m1 = 0.5 * (p0 + p1), m2 = 0.5 * (p1 + p2);
+      const double u = m1 + s1 * (m2 - m1) / (s1 - s2);
+      if (!(u > p0 && u < p2) || Ops::abs(u - p1) <= 1e-6 * (tb - ta)) break;
+      const double fu = at(u);
+      if (fu > f1) {  // u the new centre, the old one an end
+        if (u < p1) p2 = p1, f2 = f1;
+        else p0 = p1, f0 = f1;
+        p1 = u, f1 = fu;
+      } else if (u < p1) {
+        p0 = u, f0 = fu;
+      } else {
+        p2 = u, f2 = fu;
+      }
+    }
+    return __builtin_nan("");
+  }
+
+ private:
+  static double point(double t_old, double t_new, int k) { return k == 0 ? t_old : R::scan_point(t_old, t_new, k); }
 };
 
 /// Dormand-Prince 5(4) (Boost.Odeint's runge_kutta_dopri5, its constants) on N states.
