@@ -89,7 +89,8 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
     m.emplace_back("roa.axes", "eps1_deg = arm 1's eps_1(0), eps2_deg = arm 2's eps_2(0), d_hat = every arm's d_hat_i(0); "
                                "arms 3..N keep their configured eps_i(0) (docs/narm.md section 6)");
     m.emplace_back("roa.fates", "converged: every |eps_i| <= tol_eps and |d_hat_i - d| <= tol_d d from t_converge to the "
-                                "horizon; peak_df = max_i |(df_i, dft_i)|, peak_speed = max_i |v_i^r| over the samples; "
+                                "horizon; peak_df = max_i |(df_i, dft_i)|, peak_speed = max_i |v_i^r| along every accepted step "
+                                "(odeint, dop853; cvode: over the output samples); "
                                 "in_43 and in_certified are 0 (no such set for N arms)");
   }
   for (const auto& [k, v, u] : describe(c)) m.emplace_back(k, v);

@@ -66,15 +66,19 @@ inline NArmParams narm_sample_params(const NArmParams& p, double eps1, double ep
   return q;
 }
 
-/// One roa sample's row from its trajectory's samples and end (analysis/roa_narm.hpp says what
-/// the fates mean), for the scalar run and the lanes alike.
+/// One roa sample's row (analysis/roa_narm.hpp says what the fates mean) from the points
+/// its run observed (the start, the output grid, the end) and, with the explicit
+/// Runge-Kutta backends, every accepted step (step(): monitor_step, explicit_rk.hpp; the
+/// lanes do the same per lane, finish(NArmOutcome)): the peaks of NArmModel::roa_quantities
+/// and the last time outside NArmModel::roa_band, for the scalar run and the lanes alike.
 template <int N>
 struct NArmRowRecorder {
   using Model = NArmModel<N>;
+  using State = typename Model::State;
   const Model* m;
   const RoaSpec* spec;
   RoaRow row{};
-  double last_out = 0, peak_speed_sq = 0;
+  double last_out = 0, peak[2] = {0, 0};  // the last time outside the band; the largest squares (roa_quantities)
   bool inside = false;
 
   NArmRowRecorder(const Model* model, const RoaSpec* sp) : m(model), spec(sp) {}
@@ -86,29 +90,50 @@ struct NArmRowRecorder {
     row.eps2 = eps2;
     row.d_hat = d_hat;
     row.t_converge = std::numeric_limits<double>::quiet_NaN();
-    last_out = peak_speed_sq = 0;
+    last_out = peak[0] = peak[1] = 0;
     inside = false;
   }
 
-  void observe(double t, const typename Model::State& x) {
-    const auto s = m->snapshot(t, x);
-    inside = true;
-    for (int i = 0; i < N; ++i) {
-      row.peak_df = std::max(row.peak_df, std::hypot(s.df_axial[i], s.df_trans[i]));
-      peak_speed_sq = std::max(peak_speed_sq, s.v_r[i].squaredNorm());
-      inside = inside && std::abs(s.eps_geometric[i]) <= spec->tol_eps &&
-               std::abs(1.0 / x[Model::delta_hat(i)] - m->d) <= spec->tol_d * m->d;
-    }
+  /// The peaks' quantities at (t, x) (t: the time the right-hand side takes there).
+  void quantities(double t, const State& x, double* q) const {
+    const auto r = Model::roa_quantities(m->snapshot(t, x));
+    q[0] = r[0];
+    q[1] = r[1];
+  }
+  double band(const State& x) const { return m->roa_band(x, spec->tol_eps, spec->tol_d); }
+
+  void observe(double t, const State& x) {
+    double q[2];
+    quantities(t, x, q);
+    for (int j = 0; j < 2; ++j) peak[j] = std::max(peak[j], q[j]);
+    inside = band(x) <= 0;
     if (!inside) last_out = t;
   }
 
+  /// One accepted step [t_old, t_new] of stepper s (RkStepper::on_step).
+  template <class Stepper>
+  void step(Stepper& s, double t_old, double t_new) {
+    monitor_step<2>(
+        s, t_old, t_new, [&](double t, const State& x, double* q) { quantities(t, x, q); },
+        [&](const State& x) { return band(x); }, peak, last_out);
+  }
+
   void finish(Status status, double t_end, const std::string& message) {
-    row.peak_speed = std::sqrt(peak_speed_sq);
+    row.peak_df = std::sqrt(peak[0]);
+    row.peak_speed = std::sqrt(peak[1]);
     finish_row(row, status, t_end, inside, last_out, message);  // (no target_reached: the N-arm runs have no level event)
+  }
+
+  /// The lanes' outcome (integrate/lane_outcome.hpp), with the peaks and band entry of its steps.
+  void finish(const batch::NArmOutcome<N>& o, long max_steps) {
+    for (int j = 0; j < 2; ++j) peak[j] = std::max(peak[j], o.peak[j]);
+    last_out = std::max(last_out, o.last_out);
+    const LaneEnd e = lane_end<Model>(o, max_steps);
+    finish(e.status, o.t_end, e.message);
   }
 };
 
-/// One roa sample of the N-arm model on the scalar integrators.
+/// One roa sample of the N-arm model on the scalar integrators (opt: sweep_options', roa.hpp).
 template <int N>
 RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec, long index, double eps1,
                   double eps2, double d_hat) {
@@ -117,7 +142,13 @@ RoaRow classify_narm_n(const NArmParams& p, const IntegratorOptions& opt, const 
   NArmRowRecorder<N> rec(&m, &spec);
   rec.begin(index, eps1, eps2, d_hat);
   auto observe = [&](double t, const typename Model::State& x) { rec.observe(t, x); };
-  const auto r = integrate(m, m.initial_state(), opt, spec.backend, observe);
+  auto by_steps = [&](auto&& stepper) {
+    stepper.on_step([&](double t_old, double t_new) { rec.step(stepper, t_old, t_new); });
+    return run(m, stepper, m.initial_state(), opt, observe);
+  };
+  const auto r = spec.backend == Backend::cvode    ? integrate(m, m.initial_state(), opt, Backend::cvode, observe)
+                 : spec.backend == Backend::dop853 ? by_steps(Dop853Stepper<Model>(opt))
+                                                   : by_steps(Dopri5Stepper<Model>(opt));
   rec.finish(r.status, r.t_end, r.message);
   return rec.row;
 }
@@ -175,15 +206,15 @@ bool classify_narm_lanes_n(const NArmParams& p, const IntegratorOptions& opt, co
     };
     auto done = [](void* ctx, long k, const batch::NArmOutcome<N>& o) {
       auto* q = static_cast<Queue*>(ctx);
-      const LaneEnd e = lane_end<Model>(o, q->max_steps);
-      q->recs[static_cast<std::size_t>(k)].finish(e.status, o.t_end, e.message);
+      q->recs[static_cast<std::size_t>(k)].finish(o, q->max_steps);
     };
+    const batch::NArmBand band{spec.tol_eps, spec.tol_d};  // the lanes keep the peaks and band entry per step
     const bool wide = batch::best_kernel() == batch::Kernel::avx512;
     const unsigned long layout = COMANIP_NARM_LAYOUT(m);
     bool ran = true;
 #pragma omp parallel num_threads(std::max(1, threads)) reduction(&& : ran)
-    ran = wide ? batch::avx512::integrate_narm(m, layout, idle.data(), *num, &q, next, observe, done)
-               : batch::avx2::integrate_narm(m, layout, idle.data(), *num, &q, next, observe, done);
+    ran = wide ? batch::avx512::integrate_narm(m, layout, idle.data(), *num, &band, &q, next, observe, done)
+               : batch::avx2::integrate_narm(m, layout, idle.data(), *num, &band, &q, next, observe, done);
     if (!ran)
       throw std::logic_error("the N-arm lanes lay out NArmModel unlike this build (Eigen's alignment; model/narm_lanes.hpp)");
     for (std::size_t k = 0; k < starts.size(); ++k) rows[k] = q.recs[k].row;

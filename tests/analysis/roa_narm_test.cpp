@@ -5,15 +5,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <numbers>
 #include <omp.h>
 
 #include "comanip/analysis/roa_narm.hpp"
 #include "comanip/integrate/batch.hpp"
+#include "comanip/integrate/integrate.hpp"
+#include "comanip/model/narm.hpp"
 #include "comanip/model/narm_lanes.hpp"
 #include "comanip/io/scenarios.hpp"
 #include "comanip/simulate.hpp"
+#include "analysis/grid_peaks.hpp"
 
 using namespace comanip;
 
@@ -107,9 +111,10 @@ TEST(NArmRoa, RowsDoNotDependOnTheThreadCount) {
 }
 
 // The SIMD lanes (model/narm_lanes.hpp) give the rows the scalar integrator gives: the same
-// fates, convergence times (output times: exact), end times (exact at the horizon; events
-// within 1e-9 s), and peaks within 1e-9 relative (the same samples of trajectories that
-// differ by rounding), for both explicit methods and N = 3, 4.
+// fates, end times (exact at the horizon; events within 1e-9 s), convergence times (a root
+// located on each run's dense output: within 1e-9 s) and peaks within 1e-9 relative (the
+// same search on trajectories that differ by rounding), for both explicit methods and
+// N = 3, 4. Measured: printed.
 void expect_lanes_rows_are_scalar_rows(const char* name, Backend b) {
   Config c = scenario(name);
   c.integrator.horizon = 30.0;
@@ -129,22 +134,28 @@ void expect_lanes_rows_are_scalar_rows(const char* name, Backend b) {
   const auto a = scalar.run_chunk(0, scalar.size()), l = lanes.run_chunk(0, lanes.size());
   ASSERT_EQ(a.size(), l.size());
   int converged = 0;
+  double gap_t = 0, gap_q = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string where = std::string(name) + " " + to_string(b) + " row " + std::to_string(i);
     EXPECT_EQ(l[i].index, a[i].index) << where;
     EXPECT_EQ(l[i].eps1, a[i].eps1) << where;
     EXPECT_EQ(l[i].d_hat, a[i].d_hat) << where;
     EXPECT_EQ(l[i].fate, a[i].fate) << where << ": " << a[i].reason << " / " << l[i].reason;
-    if (a[i].fate == Fate::converged) {
-      EXPECT_EQ(l[i].t_converge, a[i].t_converge) << where;
+    if (a[i].fate == Fate::converged && l[i].fate == Fate::converged) {
+      EXPECT_NEAR(l[i].t_converge, a[i].t_converge, 1e-9) << where;
+      gap_t = std::max(gap_t, std::abs(l[i].t_converge - a[i].t_converge));
       ++converged;
     }
+    gap_q = std::max({gap_q, std::abs(l[i].peak_df - a[i].peak_df) / std::max(1.0, a[i].peak_df),
+                      std::abs(l[i].peak_speed - a[i].peak_speed) / std::max(1.0, a[i].peak_speed)});
     if (a[i].fate == Fate::converged || a[i].fate == Fate::undecided) EXPECT_EQ(l[i].t_end, a[i].t_end) << where;
     else EXPECT_NEAR(l[i].t_end, a[i].t_end, 1e-9) << where;
     EXPECT_NEAR(l[i].peak_df, a[i].peak_df, 1e-9 * std::max(1.0, a[i].peak_df)) << where;
     EXPECT_NEAR(l[i].peak_speed, a[i].peak_speed, 1e-9 * std::max(1.0, a[i].peak_speed)) << where;
   }
   EXPECT_GT(converged, 0) << name;  // not vacuous
+  std::printf("%s %s: %d converged rows, t_converge lanes - scalar <= %.3g s, peaks <= %.3g relative\n", name,
+              std::string(to_string(b)).c_str(), converged, gap_t, gap_q);
 }
 
 TEST(NArmRoa, LanesGiveTheScalarRows) {
@@ -153,6 +164,74 @@ TEST(NArmRoa, LanesGiveTheScalarRows) {
     expect_lanes_rows_are_scalar_rows("narm-square", b);
   }
 }
+
+/// A sampled reference for one N-arm row: the peaks and the last time outside the band on an
+/// output grid dt_out of the same run (an explicit method's grid does not move its steps),
+/// from the snapshot's own fields (hypot of the force errors, |eps_i| and |d_hat_i - d|
+/// against the tolerances: not NArmModel::roa_quantities or roa_band).
+using comanip::testing::GridPeaks;
+template <class Stepper>
+GridPeaks narm_grid(const Config& c, const RoaSpec& spec, double dt_out, const RoaRow& r) {
+  using Model = NArmModel<3>;
+  NArmParams q = narm_params(c);
+  q.arms[0].eps0 = r.eps1;
+  q.arms[1].eps0 = r.eps2;
+  for (auto& a : q.arms) a.d_hat0 = r.d_hat;
+  const Model m(q);
+  IntegratorOptions opt = c.integrator;
+  opt.dt_out = dt_out;
+  Stepper st(opt);
+  GridPeaks g;
+  run(m, st, m.initial_state(), opt, [&](double t, const Model::State& x) {
+    const auto s = m.snapshot(t, x);
+    bool inside = true;
+    for (int i = 0; i < 3; ++i) {
+      g.df = std::max(g.df, std::hypot(s.df_axial[i], s.df_trans[i]));
+      g.speed = std::max(g.speed, s.v_r[i].norm());
+      inside = inside && std::abs(s.eps_geometric[i]) <= spec.tol_eps &&
+               std::abs(1.0 / x[Model::delta_hat(i)] - m.d) <= spec.tol_d * m.d;
+    }
+    if (!inside) g.last_out = t;
+  });
+  return g;
+}
+
+// With the explicit methods the N-arm sweep takes its peaks and band entry from every
+// accepted step (monitor_step, as the reduced sweep: roa_test.cpp's StepPeaksTest), not from
+// an output grid: on 24 starts of the triangle, one trajectory at a time, each row's peaks are
+// at least a 0.01 s grid's of the same run (the default grid is 0.05 s; measured: never
+// below it), within 1e-7 below a 0.001 s grid's and 1e-3 above it, and a converged row's
+// t_converge lies within one 1 ms interval after that grid's last sample outside (not
+// before: no excursion the grid sees is missed). The 1e-7 is measured, not derived: with
+// DOP853 one row's speed is 2.8e-8 below the 1 ms grid's, where the largest arm's speed
+// peaks just after a step's start and the maximum over the arms has a kink there, on which
+// the search's parabolas do not converge (a step-by-step comparison with 4001 points per
+// step: 5.6e-8 in the square); 0 with Dormand-Prince, whose steps are shorter.
+class NArmStepPeaks : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(NArmStepPeaks, AreTheGridsAndNoLess) {
+  const Config c = triangle(30.0);
+  RoaSpec spec = small_spec();
+  spec.n = 24;
+  spec.backend = GetParam();
+  spec.lanes = false;
+  const auto rows = NArmRoaSweep(narm_params(c), c.integrator, spec).run_chunk(0, spec.n);
+  comanip::testing::GridPeaksCheck check{1e-7};
+  for (const RoaRow& r : rows) {
+    if (r.fate == Fate::singular || r.fate == Fate::failure) continue;  // the force may be unbounded at the end
+    auto ref = [&](double dt) {
+      return GetParam() == Backend::dop853 ? narm_grid<Dop853Stepper<NArmModel<3>>>(c, spec, dt, r)
+                                           : narm_grid<Dopri5Stepper<NArmModel<3>>>(c, spec, dt, r);
+    };
+    check.check(r, ref(0.01), ref(0.001), 0.001);
+  }
+  EXPECT_GE(check.compared, 16);
+  EXPECT_GE(check.converged, 4);
+  check.print();
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, NArmStepPeaks, ::testing::Values(Backend::odeint, Backend::dop853),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
 
 TEST(NArmRoa, CvodeStaysOffTheLanes) {
   Config c = scenario("narm-triangle");

@@ -18,6 +18,7 @@
 #include "comanip/model/lyapunov.hpp"
 #include "comanip/model/reduced.hpp"
 #include "comanip/model/roa_terms.hpp"
+#include "analysis/grid_peaks.hpp"
 
 namespace comanip {
 namespace {
@@ -370,9 +371,7 @@ TEST(Condition43, IsTheBallOfRadiusPiOverTwo) {
 /// A sampled reference for one row: the classifier's quantities (model/roa_terms.hpp)
 /// at every point of an output grid dt_out on the same run (an explicit method's
 /// output grid does not move its steps), and the last grid time outside the band.
-struct GridPeaks {
-  double df = 0, speed = 0, last_out = 0;
-};
+using testing::GridPeaks;
 template <class Stepper>
 GridPeaks grid_peaks(const Config& c, const RoaSpec& spec, double dt_out, double eps1, double eps2, double d_hat) {
   IntegratorOptions opt = c.integrator;
@@ -416,8 +415,7 @@ TEST_P(StepPeaksTest, AreTheGridsAndNoLess) {
   spec.lanes = false;
   spec.stop_certified = false;  // the run is ReducedModel's to its end or its event
   const auto rows = RoaSweep(c.params, c.integrator, spec).run_chunk(0, spec.n);
-  double short_df = 0, short_speed = 0, over_df = 0, over_speed = 0, conv_gap = 0, short_fine = 0;
-  int compared = 0, converged = 0;
+  testing::GridPeaksCheck check{1e-9};
   for (const RoaRow& r : rows) {
     if (r.fate == Fate::singular) continue;  // the force is unbounded at the end
     auto ref = [&](double dt) {
@@ -425,32 +423,11 @@ TEST_P(StepPeaksTest, AreTheGridsAndNoLess) {
                  ? grid_peaks<Dop853Stepper<ReducedModel>>(c, spec, dt, r.eps1, r.eps2, r.d_hat)
                  : grid_peaks<Dopri5Stepper<ReducedModel>>(c, spec, dt, r.eps1, r.eps2, r.d_hat);
     };
-    const GridPeaks g = ref(0.01), fine = ref(0.001);
-    ++compared;
-    short_df = std::max(short_df, (g.df - r.peak_df) / g.df);
-    short_speed = std::max(short_speed, (g.speed - r.peak_speed) / g.speed);
-    over_df = std::max(over_df, (r.peak_df - fine.df) / fine.df);
-    over_speed = std::max(over_speed, (r.peak_speed - fine.speed) / fine.speed);
-    short_fine = std::max({short_fine, (fine.df - r.peak_df) / fine.df, (fine.speed - r.peak_speed) / fine.speed});
-    EXPECT_GE(r.peak_df, g.df * (1 - 1e-12)) << r.index;
-    EXPECT_GE(r.peak_speed, g.speed * (1 - 1e-12)) << r.index;
-    EXPECT_GE(r.peak_df, fine.df * (1 - 1e-9)) << r.index;
-    EXPECT_GE(r.peak_speed, fine.speed * (1 - 1e-9)) << r.index;
-    EXPECT_LE(r.peak_df, fine.df * (1 + 1e-3)) << r.index;
-    EXPECT_LE(r.peak_speed, fine.speed * (1 + 1e-3)) << r.index;
-    if (r.fate == Fate::converged) {
-      ++converged;
-      const double gap = r.t_converge - fine.last_out;  // in (0, 0.001] unless the steps missed an excursion
-      conv_gap = std::max(conv_gap, gap);
-      EXPECT_GT(gap, 0) << r.index << ": an excursion out of the band between a step's scan points";
-      EXPECT_LE(gap, 0.001 + 1e-9) << r.index;
-    }
+    check.check(r, ref(0.01), ref(0.001), 0.001);
   }
-  EXPECT_GE(compared, 64);
-  EXPECT_GE(converged, 16);
-  std::printf("%d rows: peaks short of the 0.01 s grid by <= %.3g (df), %.3g (speed) relative, of the 0.001 s grid "
-              "by <= %.3g; above it by <= %.3g, %.3g; %d converged, t_converge - last 0.001 s sample outside <= %.3g s\n",
-              compared, short_df, short_speed, short_fine, over_df, over_speed, converged, conv_gap);
+  EXPECT_GE(check.compared, 64);
+  EXPECT_GE(check.converged, 16);
+  check.print();
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, StepPeaksTest, ::testing::Values(Backend::odeint, Backend::dop853),

@@ -81,8 +81,8 @@ std::vector<LaneRun<N>> run_lanes(const NArmModel<N>& m, const batch::Numerics& 
   const State idle = m.initial_state();
   const unsigned long layout = COMANIP_NARM_LAYOUT(m);
   const bool ran = batch::runnable(k) == batch::Kernel::avx512
-                       ? batch::avx512::integrate_narm(m, layout, idle.data(), num, &r, next, observe, done)
-                       : batch::avx2::integrate_narm(m, layout, idle.data(), num, &r, next, observe, done);
+                       ? batch::avx512::integrate_narm(m, layout, idle.data(), num, nullptr, &r, next, observe, done)
+                       : batch::avx2::integrate_narm(m, layout, idle.data(), num, nullptr, &r, next, observe, done);
   EXPECT_TRUE(ran) << "the kernel's NArmModel layout is not this TU's";
   return r.runs;
 }

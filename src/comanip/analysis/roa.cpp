@@ -262,16 +262,10 @@ CertifiedSet certified_set(const ModelParams& p, double horizon, bool ideal_sens
   return c;
 }
 
-namespace {
-/// The options a sweep integrates with: the explicit Runge-Kutta backends take
-/// the peaks and the band entry from every step (RowRecorder::step), so they
-/// need no output grid (dt_out = horizon: the start and the end are observed);
-/// CVODE, the reference, keeps the user's grid and samples them there.
 IntegratorOptions sweep_options(IntegratorOptions opt, Backend b) {
   if (b != Backend::cvode) opt.dt_out = opt.horizon;
   return opt;
 }
-}  // namespace
 
 struct RoaClassifier::Impl {
   ModelParams p;
@@ -301,8 +295,8 @@ namespace {
 /// One row along its trajectory: the start's sets, the peaks and the last time
 /// outside the tolerances (model/roa_terms.hpp's roa_peaks, roa_band) at the
 /// points observed (the start, the output grid, the end) and, with the explicit
-/// Runge-Kutta backends, along every accepted step (step(): rk::StepPeaks,
-/// rk::BandEntry; the lanes do the same per lane, LaneOutcome::peak), then the
+/// Runge-Kutta backends, along every accepted step (step(): monitor_step,
+/// explicit_rk.hpp; the lanes do the same per lane, LaneOutcome::peak), then the
 /// fate from how the run ended. Shared by the scalar backends and the lanes.
 struct RowRecorder {
   const ModelParams* p;
@@ -362,39 +356,16 @@ struct RowRecorder {
   }
 
   /// One accepted step [t_old, t_new] of stepper s (RkStepper::on_step): the peaks
-  /// along it (rk::StepPeaks from its scan points) and the band: outside at its end,
-  /// or its last entry (rk::BandEntry), as the lanes' runner does per lane.
+  /// and the band entry along it (monitor_step, explicit_rk.hpp), as the lanes' runner
+  /// does per lane.
   template <class Stepper>
   void step(Stepper& s, double t_old, double t_new) {
-    using Peaks = rk::StepPeaks<ScalarOps, 2>;
-    constexpr int n = Peaks::n_points;
-    double q[n][2], b[n];
-    ReducedModel::State x;
-    for (int k = 0; k < n; ++k) {
-      const double tk = k == 0 ? t_old : rk::Rules<ScalarOps>::scan_point(t_old, t_new, k);
-      s.interpolate_at(tk, x);
-      quantities(s.rhs_time(tk), x, q[k]);
-      b[k] = band(x[0], x[1], x[2]);
-    }
     double pk[2] = {row.peak_df, peak_speed_sq};
-    auto q_at = [&](double theta, double* out) {
-      const double tu = t_old + theta * (t_new - t_old);
-      s.interpolate_at(tu, x);
-      quantities(s.rhs_time(tu), x, out);
-    };
-    Peaks::search({true, true}, q, q_at, pk);
+    monitor_step<2>(
+        s, t_old, t_new, [&](double t, const ReducedModel::State& x, double* q) { quantities(t, x, q); },
+        [&](const ReducedModel::State& x) { return band(x[0], x[1], x[2]); }, pk, last_out);
     row.peak_df = pk[0];
     peak_speed_sq = pk[1];
-    if (!(b[n - 1] <= 0)) {
-      last_out = t_new;
-      return;
-    }
-    auto at = [&](double tc) {
-      s.interpolate_at(tc, x);
-      return band(x[0], x[1], x[2]);
-    };
-    const double r = rk::BandEntry<ScalarOps>::last(t_old, t_new, b, at);
-    if (r > -std::numeric_limits<double>::infinity()) last_out = r;
   }
 
   void finish(Status status, double t_end, const std::string& message) {

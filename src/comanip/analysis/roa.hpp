@@ -86,6 +86,13 @@ struct RoaRow {
 /// and the solver's message as the reason for any other fate.
 void finish_row(RoaRow& row, Status status, double t_end, bool inside, double last_out, const std::string& message);
 
+/// The options a sweep integrates with (this one's and the N-arm one's, roa_narm.hpp):
+/// the explicit Runge-Kutta backends take the peaks and the band entry from every
+/// step (monitor_step, explicit_rk.hpp; the lanes per lane), so they need no output
+/// grid (dt_out = horizon: the start and the end are observed); CVODE, the
+/// reference, keeps the user's grid and samples them there.
+IntegratorOptions sweep_options(IntegratorOptions opt, Backend b);
+
 namespace verify {
 struct LevelProof;
 }

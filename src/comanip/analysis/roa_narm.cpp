@@ -35,7 +35,7 @@ const RoaSpec& validated(const RoaSpec& spec, const NArmParams& p, const Integra
 }  // namespace
 
 NArmRoaSweep::NArmRoaSweep(const NArmParams& p, const IntegratorOptions& opt, const RoaSpec& spec)
-    : p_(p), opt_(opt), spec_(validated(spec, p, opt)), points_(spec.sampler, spec.grid, spec.n, spec.seed) {
+    : p_(p), opt_(sweep_options(opt, spec.backend)), spec_(validated(spec, p, opt)), points_(spec.sampler, spec.grid, spec.n, spec.seed) {
   lanes_ = runnable_in_lanes();
 }
 

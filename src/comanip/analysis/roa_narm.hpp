@@ -16,6 +16,11 @@
 //   domain_exit one |eps_i| reached pi/2;
 //   failure     solver failure, non-finite state (e.g. Z^T B Z singular) or step limit;
 //   undecided   none of the above by the horizon.
+// peak_df = max_i |(df_i axial, df_i transverse)|, peak_speed = max_i ||v_i^r|| along the run
+// (NArmModel::roa_quantities), t_converge the last entry into the band (NArmModel::roa_band):
+// with odeint and dop853 from every accepted step, as the reduced sweep (monitor_step,
+// integrate/explicit_rk.hpp; the lanes per lane), so integrator.dt_out does not matter to
+// them; with cvode, the reference, at the output grid's samples.
 // There is no certified level for N arms: the Lyapunov argument of docs/narm.md section 5
 // has no invariant sublevel set that keeps Z^T B Z definite, so `certified` never occurs
 // and in_43 / in_certified are false in every row.

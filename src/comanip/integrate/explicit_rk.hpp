@@ -233,4 +233,47 @@ class RkStepper {
   std::function<void(double, double)> on_step_;
 };
 
+/// The peaks of NQ quantities and the last entry into a band along one accepted step
+/// [t_old, t_new] of a one-trajectory stepper s (call it from RkStepper::on_step): the
+/// quantities at the step's start, its scan points and its end, then rk::StepPeaks'
+/// search on its dense output; the band outside at the end (last_out = t_new), or its
+/// last entry within the step by rk::BandEntry. What the lanes' runner does per lane
+/// (lane_runner.hpp, monitor()), for the sweeps' one-trajectory path (analysis/roa.cpp,
+/// narm_runs_impl.hpp).
+///   quantities(t, x, q)  the NQ quantities at the state x, t the right-hand side's time
+///   band(x)              the band's root function, <= 0 inside
+/// peak[j] keeps the largest value of quantity j, last_out the last time outside.
+template <int NQ, class Stepper, class Quantities, class Band>
+void monitor_step(Stepper& s, double t_old, double t_new, Quantities&& quantities, Band&& band, double* peak,
+                  double& last_out) {
+  using Peaks = rk::StepPeaks<ScalarOps, NQ>;
+  constexpr int n = Peaks::n_points;
+  double q[n][NQ], b[n];
+  typename Stepper::State x;
+  for (int k = 0; k < n; ++k) {
+    const double tk = k == 0 ? t_old : rk::Rules<ScalarOps>::scan_point(t_old, t_new, k);
+    s.interpolate_at(tk, x);
+    quantities(s.rhs_time(tk), x, q[k]);
+    b[k] = band(x);
+  }
+  auto q_at = [&](double theta, double* out) {
+    const double tu = t_old + theta * (t_new - t_old);
+    s.interpolate_at(tu, x);
+    quantities(s.rhs_time(tu), x, out);
+  };
+  bool all[NQ];
+  for (bool& a : all) a = true;
+  Peaks::search(all, q, q_at, peak);
+  if (!(b[n - 1] <= 0)) {
+    last_out = t_new;
+    return;
+  }
+  auto at = [&](double tc) {
+    s.interpolate_at(tc, x);
+    return band(x);
+  };
+  const double r = rk::BandEntry<ScalarOps>::last(t_old, t_new, b, at);
+  if (r > -std::numeric_limits<double>::infinity()) last_out = r;
+}
+
 }  // namespace comanip

@@ -303,7 +303,7 @@ struct NArmModel {
       s.a0[i] = s.v_d[i] - RK * hi;
       s.h_hat[i] = hi;
       s.axis_hat[i] = Rh[i] * axis[i].template cast<T>();
-      s.eps_geometric[i] = x[phi_hat(i)] + p.arms[i].theta - x[phi_o];
+      s.eps_geometric[i] = geometric_error(x, i);
     }
     // The load's part: f_p = G^+ w_ext, rotated from {o} (G_R = diag(R, 1) G_o blkdiag(R)^T).
     const Vec2<T> F_o = R.transpose() * F_ext;
@@ -430,6 +430,41 @@ struct NArmModel {
                            : T(1.0);
     }
     g[internal_event] = internal_event_armed ? internal_minor(x) : T(1.0);
+  }
+
+  /// Arm i's geometric orientation error eps_i = phi_hat_i + theta_i - phi_o [rad].
+  template <class T>
+  COMANIP_CLOSED_FORM T geometric_error(const Eigen::Matrix<T, dim, 1>& x, int i) const {
+    return x[phi_hat(i)] + p.arms[i].theta - x[phi_o];
+  }
+
+  /// What the region-of-attraction sweep (analysis/roa_narm.hpp) keeps the peaks of, at one
+  /// point from the snapshot s there: max_i (df_axial_i^2 + df_trans_i^2) [N^2], the felt
+  /// force error squared, and max_i ||v_i^r||^2 [m^2/s^2] (square roots at the run's end:
+  /// the root of the largest square is the largest root).
+  template <class Snapshot>
+  COMANIP_CLOSED_FORM static auto roa_quantities(const Snapshot& s) {
+    using T = std::remove_cvref_t<decltype(s.omega)>;
+    T df = s.df_axial[0] * s.df_axial[0] + s.df_trans[0] * s.df_trans[0], speed = s.v_r[0].squaredNorm();
+    for (int i = 1; i < N; ++i) {
+      df = larger(df, T(s.df_axial[i] * s.df_axial[i] + s.df_trans[i] * s.df_trans[i]));
+      speed = larger(speed, T(s.v_r[i].squaredNorm()));
+    }
+    return std::array<T, 2>{df, speed};
+  }
+
+  /// The sweep's convergence band as a root function, <= 0 exactly where every
+  /// |eps_i| <= tol_eps and every |d_hat_i - d| <= tol_d d (as model/roa_terms.hpp's roa_band:
+  /// a - b <= 0 iff a <= b for doubles).
+  template <class T>
+  COMANIP_CLOSED_FORM T roa_band(const Eigen::Matrix<T, dim, 1>& x, double tol_eps, double tol_d) const {
+    T b = T(-1.0);
+    for (int i = 0; i < N; ++i) {
+      const T r = T(1.0) / x[delta_hat(i)] - d;
+      const T bi = larger(T(magnitude(geometric_error(x, i)) - tol_eps), T(magnitude(r) - tol_d * d));
+      b = i == 0 ? bi : larger(b, bi);
+    }
+    return b;
   }
 
   /// A delta_hat or an axial force at zero, Z^T B Z singular (det W = 0), or every |eps_i| = pi/2

@@ -65,6 +65,7 @@ COMANIP_L_OP(/)
 }
 [[gnu::always_inline]] inline L sqrt(L x) { return L(vsqrt(x.v)); }
 [[gnu::always_inline]] inline L min(L a, L b) { return L(vmin(a.v, b.v)); }  // std::min per lane
+[[gnu::always_inline]] inline M operator<(L a, L b) { return a.v < b.v; }  // larger(), magnitude() (number.hpp)
 /// libm's atan2 per lane (the force-sensed eps_i, (44)): the scalar run's own function.
 inline L atan2(L y, L x) {
   L r;
@@ -140,11 +141,12 @@ struct NumberOps<batch::COMANIP_LANE_NS::L> {
 namespace comanip::batch::COMANIP_LANE_NS {
 namespace {
 
-/// NArmModel<n> on lanes: the state and events of NArmModel, no event screen.
+/// NArmModel<n> on lanes: the state and events of NArmModel, no event screen; with a band,
+/// the sweep's peaks and band entry per step (NArmBand: its quantities kept with the events).
 template <int n>
 struct NArmLanes {
   using Model = NArmModel<n>;
-  static constexpr int N = Model::dim, NE = Model::n_events, NA = 0, NB = N, n_aux = 0;
+  static constexpr int N = Model::dim, NE = Model::n_events, NA = 2, NB = N, n_aux = 0, NQ = 2;
   static constexpr bool has_screen = false;
   using S = Vec<N>;
   using G = Ev<NE, NA>;
@@ -154,8 +156,10 @@ struct NArmLanes {
 
   const Model* m;
   const double* idle_x;
+  const NArmBand* band_tol = nullptr;  ///< null: no peaks per step
 
-  /// The right-hand side at (t, x) per lane and, if g, the events there, from one snapshot.
+  /// The right-hand side at (t, x) per lane and, if g, the events (and with a band the
+  /// peaks' quantities: Ev::a) there, from one snapshot.
   void eval(V t, const S& x, S& dx, G* g, const Ref* = nullptr) const {
     X xl, dl;
     for (int i = 0; i < N; ++i) xl[i] = L(x.v[i]);
@@ -167,6 +171,36 @@ struct NArmLanes {
     std::array<L, NE> ge;
     m->events_from(s, xl, ge);
     for (int i = 0; i < NE; ++i) g->v[i] = ge[static_cast<std::size_t>(i)].v;
+    if (band_tol) {
+      const auto q = Model::roa_quantities(s);
+      g->a[0] = q[0].v;
+      g->a[1] = q[1].v;
+    } else {
+      g->a[0] = g->a[1] = V{};
+    }
+  }
+
+  // the peaks and band entry per step (lane_runner.hpp); no bound: every step is searched
+  bool monitored() const { return band_tol != nullptr; }
+  void peaks(const G& g, V* q) const {
+    q[0] = g.a[0];
+    q[1] = g.a[1];
+  }
+  void peaks_at(V t, const S& x, V* q) const {
+    X xl;
+    for (int i = 0; i < N; ++i) xl[i] = L(x.v[i]);
+    const auto r = Model::roa_quantities(m->snapshot(L(t), xl));
+    q[0] = r[0].v;
+    q[1] = r[1].v;
+  }
+  V band(const S& x) const {
+    X xl;
+    for (int i = 0; i < N; ++i) xl[i] = L(x.v[i]);
+    return m->roa_band(xl, band_tol->tol_eps, band_tol->tol_d).v;
+  }
+  M peak_bound(const G&, const S&, V, V, const Box&, V* qhi) const {  // not called: no screen
+    for (int j = 0; j < NQ; ++j) qhi[j] = splat(__builtin_inf());
+    return M{};
   }
   Ref reference(const S&, const G&) const { return {}; }
   void idle(double* x) const {
@@ -182,9 +216,9 @@ struct NArmLanes {
 };
 
 template <int n>
-void run(const NArmModel<n>& m, const double* idle, const Numerics& num, void* ctx, Next next, Observe observe,
-         NArmDone<n> done) {
-  Runner<NArmLanes<n>>(num, NArmLanes<n>{&m, idle}, ctx, next, observe, done).run();
+void run(const NArmModel<n>& m, const double* idle, const Numerics& num, const NArmBand* band, void* ctx, Next next,
+         Observe observe, NArmDone<n> done) {
+  Runner<NArmLanes<n>>(num, NArmLanes<n>{&m, idle, band}, ctx, next, observe, done).run();
 }
 
 template <int n>
@@ -224,22 +258,22 @@ bool eval_narm(const NArmModel<4>& m, unsigned long layout, const double* t, con
   return true;
 }
 
-bool integrate_narm(const NArmModel<2>& m, unsigned long layout, const double* idle, const Numerics& num, void* ctx,
-                    Next next, Observe observe, NArmDone<2> done) {
+bool integrate_narm(const NArmModel<2>& m, unsigned long layout, const double* idle, const Numerics& num,
+                    const NArmBand* band, void* ctx, Next next, Observe observe, NArmDone<2> done) {
   if (layout != COMANIP_NARM_LAYOUT(m)) return false;
-  run<2>(m, idle, num, ctx, next, observe, done);
+  run<2>(m, idle, num, band, ctx, next, observe, done);
   return true;
 }
-bool integrate_narm(const NArmModel<3>& m, unsigned long layout, const double* idle, const Numerics& num, void* ctx,
-                    Next next, Observe observe, NArmDone<3> done) {
+bool integrate_narm(const NArmModel<3>& m, unsigned long layout, const double* idle, const Numerics& num,
+                    const NArmBand* band, void* ctx, Next next, Observe observe, NArmDone<3> done) {
   if (layout != COMANIP_NARM_LAYOUT(m)) return false;
-  run<3>(m, idle, num, ctx, next, observe, done);
+  run<3>(m, idle, num, band, ctx, next, observe, done);
   return true;
 }
-bool integrate_narm(const NArmModel<4>& m, unsigned long layout, const double* idle, const Numerics& num, void* ctx,
-                    Next next, Observe observe, NArmDone<4> done) {
+bool integrate_narm(const NArmModel<4>& m, unsigned long layout, const double* idle, const Numerics& num,
+                    const NArmBand* band, void* ctx, Next next, Observe observe, NArmDone<4> done) {
   if (layout != COMANIP_NARM_LAYOUT(m)) return false;
-  run<4>(m, idle, num, ctx, next, observe, done);
+  run<4>(m, idle, num, band, ctx, next, observe, done);
   return true;
 }
 
@@ -252,16 +286,16 @@ bool narm_lanes_built() { return false; }
 bool eval_narm(const NArmModel<2>&, unsigned long, const double*, const double*, double*, double*) { return false; }
 bool eval_narm(const NArmModel<3>&, unsigned long, const double*, const double*, double*, double*) { return false; }
 bool eval_narm(const NArmModel<4>&, unsigned long, const double*, const double*, double*, double*) { return false; }
-bool integrate_narm(const NArmModel<2>&, unsigned long, const double*, const Numerics&, void*, Next, Observe,
-                    NArmDone<2>) {
+bool integrate_narm(const NArmModel<2>&, unsigned long, const double*, const Numerics&, const NArmBand*, void*,
+                    Next, Observe, NArmDone<2>) {
   return false;
 }
-bool integrate_narm(const NArmModel<3>&, unsigned long, const double*, const Numerics&, void*, Next, Observe,
-                    NArmDone<3>) {
+bool integrate_narm(const NArmModel<3>&, unsigned long, const double*, const Numerics&, const NArmBand*, void*,
+                    Next, Observe, NArmDone<3>) {
   return false;
 }
-bool integrate_narm(const NArmModel<4>&, unsigned long, const double*, const Numerics&, void*, Next, Observe,
-                    NArmDone<4>) {
+bool integrate_narm(const NArmModel<4>&, unsigned long, const double*, const Numerics&, const NArmBand*, void*,
+                    Next, Observe, NArmDone<4>) {
   return false;
 }
 }  // namespace comanip::batch::COMANIP_LANE_NS

@@ -42,4 +42,17 @@ struct NumberOps {
   COMANIP_CLOSED_FORM static Quotient over(const T& D) { return {D}; }
 };
 
+/// b where a < b, else a (std::max's rule: a NaN in b is dropped), through
+/// NumberOps<T>::select: a lane mask blends. An interval type may overload it
+/// (the hull of the possible values), found by argument-dependent lookup.
+template <class T>
+COMANIP_CLOSED_FORM T larger(const T& a, const T& b) {
+  return NumberOps<T>::select(a < b, [&]() -> T { return b; }, [&]() -> T { return a; });
+}
+/// |a| as larger(a, -a).
+template <class T>
+COMANIP_CLOSED_FORM T magnitude(const T& a) {
+  return larger(a, T(-a));
+}
+
 }  // namespace comanip

@@ -9,24 +9,13 @@
 //   band:   max(|eps1| - tol_eps, |eps2| - tol_eps, |1/delta_hat - d| - tol_d d),
 //           <= 0 exactly where the convergence tolerances hold (a - b <= 0 iff
 //           a <= b for doubles: the subtraction rounds monotonically and never to 0)
-// larger() and magnitude() are max and |.| through NumberOps<T>::select (a lane
-// mask blends); the lanes' interval type has overloads of its own (the hull of
-// the possible values), found by argument-dependent lookup.
+// larger() and magnitude() are number.hpp's; the lanes' interval type has
+// overloads of its own (the hull of the possible values), found by
+// argument-dependent lookup.
 #include "comanip/model/coordination.hpp"
 #include "comanip/model/number.hpp"
 
 namespace comanip {
-
-/// b where a < b, else a (std::max's rule: a NaN in b is dropped).
-template <class T>
-COMANIP_CLOSED_FORM T larger(const T& a, const T& b) {
-  return NumberOps<T>::select(a < b, [&]() -> T { return b; }, [&]() -> T { return a; });
-}
-/// |a|.
-template <class T>
-COMANIP_CLOSED_FORM T magnitude(const T& a) {
-  return larger(a, T(-a));
-}
 
 template <class T>
 struct RoaPeaks {
