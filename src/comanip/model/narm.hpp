@@ -458,12 +458,12 @@ struct NArmModel {
   /// a - b <= 0 iff a <= b for doubles).
   template <class T>
   COMANIP_CLOSED_FORM T roa_band(const Eigen::Matrix<T, dim, 1>& x, double tol_eps, double tol_d) const {
-    T b = T(-1.0);
-    for (int i = 0; i < N; ++i) {
+    auto arm = [&](int i) {
       const T r = T(1.0) / x[delta_hat(i)] - d;
-      const T bi = larger(T(magnitude(geometric_error(x, i)) - tol_eps), T(magnitude(r) - tol_d * d));
-      b = i == 0 ? bi : larger(b, bi);
-    }
+      return larger(T(magnitude(geometric_error(x, i)) - tol_eps), T(magnitude(r) - tol_d * d));
+    };
+    T b = arm(0);
+    for (int i = 1; i < N; ++i) b = larger(b, arm(i));
     return b;
   }
 
