@@ -169,6 +169,24 @@ struct EventScan {
   }
 };
 
+/// The vertex u of the parabola through (ta, fa), (tb, fb), (tc, fc), ta < tb < tc;
+/// ok where it is concave, ta < u < tc and |u - tb| > tol (closer, the search
+/// that asks has converged); tb where not. The parabola's slope is
+/// s1 = (fb - fa) / (tb - ta) at (ta + tb) / 2 and s2 at (tb + tc) / 2, linear in
+/// between. One formula for StepPeaks' and BandEntry's searches.
+template <class Ops>
+struct Parabola {
+  using T = typename Ops::T;
+  using Mask = typename Ops::Mask;
+  [[gnu::always_inline]] static T vertex(T ta, T fa, T tb, T fb, T tc, T fc, T tol, Mask& ok) {
+    const T s1 = (fb - fa) / (tb - ta), s2 = (fc - fb) / (tc - tb);
+    const T m1 = 0.5 * (ta + tb), m2 = 0.5 * (tb + tc);
+    const T u = m1 + s1 * (m2 - m1) / (s1 - s2);
+    ok = (s1 > s2) & (u > ta) & (u < tc) & (Ops::abs(u - tb) > tol);
+    return Ops::sel(ok, u, tb);
+  }
+};
+
 /// The largest value of each of NQ quantities along an accepted step (a
 /// classifier's peaks, taken from the step instead of an output grid). The
 /// quantities are first taken at the step's scan points theta_k = k / 4,
@@ -202,17 +220,6 @@ struct StepPeaks {
   static constexpr int n_points = Rules<Ops>::n_scan + 2;
   static constexpr int n_refine = 4;
   static constexpr double theta_tol = 1e-6;  ///< a vertex this close to the best point ends the search
-
-  /// The vertex u of the parabola through (ta, fa), (tb, fb), (tc, fc), ta < tb < tc;
-  /// ok where it is concave and ta < u < tc, u != tb. The parabola's slope is
-  /// s1 = (fb - fa) / (tb - ta) at (ta + tb) / 2 and s2 at (tb + tc) / 2, linear in between.
-  [[gnu::always_inline]] static T vertex(T ta, T fa, T tb, T fb, T tc, T fc, Mask& ok) {
-    const T s1 = (fb - fa) / (tb - ta), s2 = (fc - fb) / (tc - tb);
-    const T m1 = 0.5 * (ta + tb), m2 = 0.5 * (tb + tc);
-    const T u = m1 + s1 * (m2 - m1) / (s1 - s2);
-    ok = (s1 > s2) & (u > ta) & (u < tc) & (Ops::abs(u - tb) > theta_tol);
-    return Ops::sel(ok, u, tb);
-  }
 
   /// peak[j] = the largest of peak[j] and q_j at every point evaluated, for
   /// quantity j in the lanes of m[j] (the others keep theirs). q[k][j]: quantity j
@@ -263,7 +270,7 @@ struct StepPeaks {
       }
       for (int it = 0; it < n_refine; ++it) {
         Mask ok;
-        const T u = vertex(ta, fa, tb, fb, tc, fc, ok);
+        const T u = Parabola<Ops>::vertex(ta, fa, tb, fb, tc, fc, T(theta_tol), ok);
         ok = ok & go;
         if (!Ops::any(ok)) break;
         T qu[NQ];
@@ -340,11 +347,9 @@ struct BandEntry {
         return p1;
       }
       if (it == n_refine) break;
-      const double s1 = (f1 - f0) / (p1 - p0), s2 = (f2 - f1) / (p2 - p1);
-      if (!(s1 > s2)) break;  // not concave: no vertex to look at
-      const double m1 = 0.5 * (p0 + p1), m2 = 0.5 * (p1 + p2);
-      const double u = m1 + s1 * (m2 - m1) / (s1 - s2);
-      if (!(u > p0 && u < p2) || Ops::abs(u - p1) <= 1e-6 * (tb - ta)) break;
+      bool ok = false;
+      const double u = Parabola<Ops>::vertex(p0, f0, p1, f1, p2, f2, 1e-6 * (tb - ta), ok);
+      if (!ok) break;  // not concave, outside, or converged: no vertex to look at
       const double fu = at(u);
       if (fu > f1) {  // u the new centre, the old one an end
         if (u < p1) p2 = p1, f2 = f1;
