@@ -128,7 +128,8 @@ TEST(Lanes, RightHandSideIsTheReducedModel) {
 // random boxes x0 +- r during [t, t + h]: where the screen passes a box, no
 // event of RoaModel (ClosedLoopEvents' four, V_w - c*) changes sign at 1000
 // sampled points of it (its centre and corners among them), and the bounds
-// are >= |f_i| of ReducedModel::rhs at every sampled point of every box.
+// are >= |f_i - c_i| of ReducedModel::rhs at every sampled point of every box,
+// c = the kernel's f at the box's centre (t, x0), where the runner centres them.
 // Motions: fig8's, and a sinusoidal v_o^d (the motion's range over the step);
 // the adaptive law on, and off after t_off (18).
 TEST(Lanes, ScreenPassesOnlyBoxesWithoutSignChanges) {
@@ -169,10 +170,10 @@ TEST(Lanes, ScreenPassesOnlyBoxesWithoutSignChanges) {
     }
     for (batch::Kernel k : kernels()) {
       std::vector<int> ok(n);
-      std::vector<double> K(3 * n);
-      batch::screen(*prob, t.data(), h.data(), x0.data(), r.data(), ok.data(), K.data(), n, k);
+      std::vector<double> K(3 * n), f0(3 * n);
+      batch::screen(*prob, t.data(), h.data(), x0.data(), r.data(), ok.data(), K.data(), f0.data(), n, k);
       long passed = 0, changes = 0, wrong = 0, under = 0;
-      double worst_ratio = 0;  // max over boxes of max|f_i| / K_i (<= 1)
+      double worst_ratio = 0;  // max over boxes of max|f_i - c_i| / K_i (<= 1)
       std::mt19937_64 pts(5);
       for (long i = 0; i < n; ++i) {
         int sign[5] = {0, 0, 0, 0, 0};
@@ -196,8 +197,9 @@ TEST(Lanes, ScreenPassesOnlyBoxesWithoutSignChanges) {
           ReducedModel::State dx;
           m.rhs(ts, x, dx);
           for (int q = 0; q < 3; ++q) {
-            fmax[q] = std::max(fmax[q], std::abs(dx[q]));
-            if (!(std::abs(dx[q]) <= K[3 * i + q])) ++under;
+            const double dev = std::abs(dx[q] - f0[3 * i + q]);
+            fmax[q] = std::max(fmax[q], dev);
+            if (!(dev <= K[3 * i + q])) ++under;
           }
         }
         changes += changed;
@@ -209,7 +211,7 @@ TEST(Lanes, ScreenPassesOnlyBoxesWithoutSignChanges) {
         }
       }
       EXPECT_EQ(wrong, 0) << batch::kernel_name(k) << ": boxes passed with a sampled sign change";
-      EXPECT_EQ(under, 0) << batch::kernel_name(k) << ": sampled |f_i| above the bound";
+      EXPECT_EQ(under, 0) << batch::kernel_name(k) << ": sampled |f_i - c_i| above the bound";
       // not vacuous: the screen passes some boxes and the sampling sees sign changes in others
       EXPECT_GT(passed, n / 10) << batch::kernel_name(k);
       if (cs.adapting) {
@@ -217,7 +219,7 @@ TEST(Lanes, ScreenPassesOnlyBoxesWithoutSignChanges) {
       }
       EXPECT_LE(worst_ratio, 1.0);
       std::printf("%s sinusoid %d adapting %d ideal %d printed %d: %ld of %ld boxes passed, %ld with sampled sign "
-                  "changes; max sampled |f_i| / bound over passed boxes %.3g\n",
+                  "changes; max sampled |f_i - c_i| / bound over passed boxes %.3g\n",
                   batch::kernel_name(k), cs.sinusoid, cs.adapting, cs.ideal, cs.printed, passed, n, changes,
                   worst_ratio);
     }

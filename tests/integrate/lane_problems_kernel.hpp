@@ -32,7 +32,7 @@ struct ProblemLanes {
   }
   void aux(const G&, int, double*) const {}
   M screen(const G&, const S&, V, V, const Box&) const { return M{}; }
-  Box fbound(const G&, const S&, V, V, const Box&) const {
+  Box fbound(const G&, const S&, V, V, const Box&, const S&) const {
     Box b;
     for (int i = 0; i < N; ++i) b.v[i] = splat(__builtin_inf());
     return b;

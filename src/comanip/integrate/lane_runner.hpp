@@ -32,8 +32,9 @@
 //                       lanes for which no event can change sign anywhere in the
 //                       box x0 +- r during [t, t + h] (a sufficient condition:
 //                       a wrong "yes" would skip a sign change; M{} is always sound)
-//   Box fbound(const G& g0, const S& x0, V t, V h, const Box& r) const
-//                       upper bounds on |f_i|, i < NB, over that box (DOP853's screen)
+//   Box fbound(const G& g0, const S& x0, V t, V h, const Box& r, const S& c) const
+//                       upper bounds on |f_i - c_i|, i < NB, over that box (DOP853's
+//                       screen; c is f at the box's centre, c = 0 gives |f_i|)
 // and, to have the runner keep peaks and a band entry per step instead of an
 // output grid (rk::StepPeaks, rk::BandEntry; optional, NQ = 0 without):
 //   static constexpr int NQ;                    quantities whose peaks it keeps (<= 4)
@@ -523,9 +524,14 @@ class Runner {
   /// DOP853: a box around x_old holding the dense output at the interior scan
   /// points theta_m = m / 4 before its three extra stages k_13..15 are
   /// evaluated. u(theta) = x_old + p(theta) + h sum_{j >= 13} beta_j(theta) k_j,
-  /// p from the step's stages; each |k_j| is bounded over a box that holds its
-  /// stage point (fbound), the later stages' boxes growing by the earlier
-  /// bounds. Components 0-2 only: phi_o enters neither f nor the events.
+  /// p from the step's stages; each k_j = k_0 + (k_j - k_0), the k_0 parts go
+  /// into p exactly and |k_j - k_0| is bounded over a box that holds its stage
+  /// point (fbound centred on k_0 = f(t, x_old), which lies in every such box),
+  /// the later stages' boxes growing by the earlier bounds. (Bounding |k_j|
+  /// itself, as before 2026-12-24, gave wider boxes: on issue 13's sweep the
+  /// screen, the events and the output grid then asked for the dense output on
+  /// 10.2 % of the lane-steps, now on 0.40 %; docs/performance.md.) Components
+  /// 0-2 only: phi_o enters neither f nor the events.
   Box radius_dop853(const G& g0, V t, V h, const S* k) const {
     using namespace dop853;
     constexpr int s13 = n_step_stages + 1;
@@ -536,23 +542,27 @@ class Runner {
       D8::template terms<Row::a, s13, 1, s13>(a13, k, i);
       D8::template terms<Row::a, s13 + 1, 1, s13>(a14, k, i);
       D8::template terms<Row::a, s13 + 2, 1, s13>(a15, k, i);
+      a14 += a[s13 + 1][s13] * k[0].v[i];
+      a15 += (a[s13 + 2][s13] + a[s13 + 2][s13 + 1]) * k[0].v[i];
       b[0].v[i] = vabs(h * a13);
       b[1].v[i] = vabs(h * a14);
       b[2].v[i] = vabs(h * a15);
     }
-    const Box K13 = fbound(g0, t, h, b[0]);
+    const Box K13 = fbound(g0, t, h, b[0], k[0]);
     for (int i = 0; i < NB; ++i) b[1].v[i] += ah * __builtin_fabs(a[s13 + 1][s13]) * K13.v[i];
-    const Box K14 = fbound(g0, t, h, b[1]);
+    const Box K14 = fbound(g0, t, h, b[1], k[0]);
     for (int i = 0; i < NB; ++i)
       b[2].v[i] += ah * (__builtin_fabs(a[s13 + 2][s13]) * K13.v[i] + __builtin_fabs(a[s13 + 2][s13 + 1]) * K14.v[i]);
-    const Box K15 = fbound(g0, t, h, b[2]);
+    const Box K15 = fbound(g0, t, h, b[2], k[0]);
     Box R{};
     auto point = [&](auto m_const, int i) {  // |u(theta_m) - x_old| bounded, component i
       constexpr int m = decltype(m_const)::value;
       V u = D8::dense_weight(m, 0) * k[0].v[i];
       D8::template terms<Row::u, m, 1, s13>(u, k, i);
-      constexpr double w13 = __builtin_fabs(D8::dense_weight(m, s13)), w14 = __builtin_fabs(D8::dense_weight(m, s13 + 1)),
-                       w15 = __builtin_fabs(D8::dense_weight(m, s13 + 2));
+      constexpr double c13 = D8::dense_weight(m, s13), c14 = D8::dense_weight(m, s13 + 1),
+                       c15 = D8::dense_weight(m, s13 + 2);
+      u += (c13 + c14 + c15) * k[0].v[i];
+      constexpr double w13 = __builtin_fabs(c13), w14 = __builtin_fabs(c14), w15 = __builtin_fabs(c15);
       return vabs(h * u) + ah * (w13 * K13.v[i] + w14 * K14.v[i] + w15 * K15.v[i]);
     };
     for (int i = 0; i < NB; ++i) {
@@ -830,8 +840,10 @@ class Runner {
   /// The model's event screen, between a step's start (events g0) and the box
   /// x_old +- box its dense output stays in over [t, t + h].
   M screen(const G& g0, V t, V h, const Box& box) const { return m_.screen(g0, L_.x_old, vmin(t, L_.t_left), h, box); }
-  /// The model's bounds on |f_i|, i < NB, over the box x_old +- box during [t, t + h].
-  Box fbound(const G& g0, V t, V h, const Box& box) const { return m_.fbound(g0, L_.x_old, vmin(t, L_.t_left), h, box); }
+  /// The model's bounds on |f_i - c_i|, i < NB, over the box x_old +- box during [t, t + h].
+  Box fbound(const G& g0, V t, V h, const Box& box, const S& c) const {
+    return m_.fbound(g0, L_.x_old, vmin(t, L_.t_left), h, box, c);
+  }
   bool screened() const { return Model::has_screen && !p_.scan_always; }
 
   static constexpr int n_scan = Rules::n_scan;

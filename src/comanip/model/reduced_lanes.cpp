@@ -45,9 +45,9 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n,
 }
 
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
-            long n, Kernel k) {
-  if (runnable(k) == Kernel::avx512) avx512::screen(p, t, h, x0, r, ok, K, n);
-  else avx2::screen(p, t, h, x0, r, ok, K, n);
+            double* c, long n, Kernel k) {
+  if (runnable(k) == Kernel::avx512) avx512::screen(p, t, h, x0, r, ok, K, c, n);
+  else avx2::screen(p, t, h, x0, r, ok, K, c, n);
 }
 
 void sincos(const double* x, double* s, double* c, long n, Kernel k) {

@@ -83,9 +83,11 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n,
 /// Kernel k's event screen and stage bounds (the model's screen() and fbound())
 /// at n boxes: box i is x0[4 i .. 4 i + 3] +- r[4 i ..] during [t[i], t[i] + h[i]],
 /// with the events at its centre from the kernel's own eval(); ok[i] = 1 where
-/// the screen passes it, K[3 i .. 3 i + 2] the bounds on |f_0..2| (for their test).
+/// the screen passes it, K[3 i .. 3 i + 2] the bounds on |f_j - c_j|, j = 0..2, with
+/// c[3 i .. 3 i + 2] = f at the box's centre (t[i], x0), as the runner centres them
+/// (for their test).
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
-            long n, Kernel k = Kernel::best);
+            double* c, long n, Kernel k = Kernel::best);
 
 namespace avx2 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
@@ -93,7 +95,7 @@ void sincos(const double* x, double* s, double* c, long n);
 void sincos_near(const double* a, const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
-            long n);
+            double* c, long n);
 }  // namespace avx2
 namespace avx512 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
@@ -101,7 +103,7 @@ void sincos(const double* x, double* s, double* c, long n);
 void sincos_near(const double* a, const double* x, double* s, double* c, long n);
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
-            long n);
+            double* c, long n);
 }  // namespace avx512
 
 }  // namespace batch

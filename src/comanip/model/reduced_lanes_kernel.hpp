@@ -276,19 +276,20 @@ struct ReducedLanes {
     return ok & (bd.hi <= 0);
   }
 
-  /// Upper bounds on |f_i|, i < NB, over the box x0 +- R during the step [t, t + h]:
+  /// Upper bounds on |f_i - c_i|, i < NB, over the box x0 +- R during the step [t, t + h]
+  /// (max(hi - c, c - lo) of f_i's interval [lo, hi]; c = 0 gives |f_i|):
   /// the magnitudes of the rates as eval() computes them (psi, reduced_rates) on
   /// intervals over that box (box_terms()), IVB: not widened for rounding, which
   /// the runner's 1 % margin on its radii covers (radius_dop853). Infinite where
   /// the box reaches D = 0 or delta_hat = 0.
-  Box fbound(const G& g0, const S& x, V t, V h, const Box& box) const {
+  Box fbound(const G& g0, const S& x, V t, V h, const Box& box, const S& c) const {
     const BoxTerms<IVB> b = box_terms<IVB>(g0, x, t, h, box);
     const IVB ps = psi(b.tr, b.e, fc, psi_variant, b.over_D);
     const ReducedRates<IVB> r = reduced_rates(b.e1, b.e2, b.dh, ps, b.phid, p.delta, adapt, b.on);
     Box K{};
-    K.v[0] = mag(r.eps1);
-    K.v[1] = mag(r.eps2);
-    K.v[2] = mag(r.delta_hat);
+    K.v[0] = mag(r.eps1 - IVB{c.v[0], c.v[0]});
+    K.v[1] = mag(r.eps2 - IVB{c.v[1], c.v[1]});
+    K.v[2] = mag(r.delta_hat - IVB{c.v[2], c.v[2]});
     return K;
   }
 
@@ -361,7 +362,7 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n)
 }
 
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
-            long n) {
+            double* c, long n) {
   const ReducedLanes m(p);
   for (long i = 0; i < n; i += W) {
     const int cnt = n - i < W ? static_cast<int>(n - i) : W;
@@ -380,10 +381,13 @@ void screen(const Problem& p, const double* t, const double* h, const double* x0
     ReducedLanes::G g0;
     m.eval(tv, xv, dv, &g0);
     const M pass = m.screen(g0, xv, tv, hv, rv);
-    const ReducedLanes::Box kb = m.fbound(g0, xv, tv, hv, rv);
+    const ReducedLanes::Box kb = m.fbound(g0, xv, tv, hv, rv, dv);
     for (int l = 0; l < cnt; ++l) {
       ok[i + l] = pass[l] != 0;
-      for (int k = 0; k < ReducedLanes::NB; ++k) K[3 * (i + l) + k] = kb.v[k][l];
+      for (int k = 0; k < ReducedLanes::NB; ++k) {
+        K[3 * (i + l) + k] = kb.v[k][l];
+        c[3 * (i + l) + k] = dv.v[k][l];
+      }
     }
   }
 }
@@ -397,7 +401,7 @@ void integrate(const Problem&, void*, Next, Observe, Done) {}
 void sincos(const double*, double*, double*, long) {}
 void sincos_near(const double*, const double*, double*, double*, long) {}
 void rhs(const Problem&, const double*, const double*, double*, long) {}
-void screen(const Problem&, const double*, const double*, const double*, const double*, int*, double*, long) {}
+void screen(const Problem&, const double*, const double*, const double*, const double*, int*, double*, double*, long) {}
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #endif
