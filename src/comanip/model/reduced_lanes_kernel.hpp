@@ -277,7 +277,7 @@ struct ReducedLanes {
   }
 
   /// Upper bounds on |f_i - c_i|, i < NB, over the box x0 +- R during the step [t, t + h]
-  /// (max(hi - c, c - lo) of f_i's interval [lo, hi]; c = 0 gives |f_i|):
+  /// (the magnitude of f_i's interval less c_i; c = 0 gives |f_i|):
   /// the magnitudes of the rates as eval() computes them (psi, reduced_rates) on
   /// intervals over that box (box_terms()), IVB: not widened for rounding, which
   /// the runner's 1 % margin on its radii covers (radius_dop853). Infinite where
