@@ -226,6 +226,83 @@ TEST(Lanes, ScreenPassesOnlyBoxesWithoutSignChanges) {
   }
 }
 
+// radius_dop853 directly (integrate/lane_runner.hpp): on random DOP853 steps of the
+// reduced loop, accepted or not, the dense output at the runner's three scan points
+// lies within x_old +- R, the box computed before the dense stages are evaluated
+// (the event screen's claim; derived in the function's comment: every dense stage
+// k_j = k_0 + (k_j - k_0), |k_j - k_0| bounded by the model's fbound over a box
+// holding its stage point); each step's intermediate claims too: every dense stage's
+// point in its box, |k_j - k_0| within its bound. At 63 points theta = j / 64 the
+// deviation is sampled against 2 R, the box the runner's peak and band skipping
+// assume (not proved).
+TEST(Lanes, Dop853RadiusHoldsTheDenseOutputAtTheScanPoints) {
+  if (kernels().empty()) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  struct Case {
+    bool sinusoid, adapting, printed;
+  };
+  for (const Case cs : {Case{false, true, false}, Case{true, true, true}, Case{true, false, false}}) {
+    Config c = scenario("fig8");
+    if (cs.sinusoid) c.params.motion.v_o = Signal::sinusoid(0.04, 0.7, 0.3, 0.01);
+    if (!cs.adapting) c.params.adapt.t_off = 1.0;
+    c.params.variants.psi = cs.printed ? Variants::Psi::printed : Variants::Psi::derived;
+    const auto prob = batch_problem(c.params, c.integrator, Backend::dop853, 0.15, false);
+    ASSERT_TRUE(prob);
+    std::mt19937_64 rng(33);
+    std::uniform_real_distribution<double> e(-1.4, 1.4), dh(0.2, 4.0), u(0.0, 1.0);
+    auto lg = [&](double a, double b) { return std::pow(10.0, a + (b - a) * u(rng)); };
+    const long n = 4099;  // steps, not a multiple of the lanes
+    std::vector<double> t, h, x0;
+    for (long i = 0; i < n; ++i) {
+      t.push_back(cs.adapting ? 20 * u(rng) : 1.0 + 20 * u(rng));
+      h.push_back(lg(-3, 0.3));  // 1 ms to 2 s: the sweep's accepted steps and the rejected ones beyond
+      x0.insert(x0.end(), {e(rng), e(rng), dh(rng), e(rng)});
+    }
+    for (batch::Kernel k : kernels()) {
+      std::vector<double> scan(3 * n), all(3 * n), R(3 * n), stage_box(3 * n), stage_k(3 * n);
+      batch::dense_radius(*prob, t.data(), h.data(), x0.data(), scan.data(), all.data(), R.data(), stage_box.data(),
+                          stage_k.data(), n, k);
+      long finite = 0, bounded = 0, outside = 0, outside2 = 0, stage_out = 0;
+      double worst = 0, worst2 = 0;  // max of |u - x_old| / R at the scan points, / (2 R) at all 63
+      double worst_box = 0, worst_k = 0;  // the dense stages' points in their boxes, |k_j - k_0| in its bound
+      for (long i = 0; i < n; ++i) {
+        if (std::isnan(scan[3 * i])) continue;
+        ++finite;
+        bool fin = true;
+        for (int j = 0; j < 3; ++j) {
+          if (!(stage_box[3 * i + j] <= 1) || !(stage_k[3 * i + j] <= 1)) ++stage_out;
+          if (std::isfinite(R[3 * i + j])) {
+            worst_box = std::max(worst_box, stage_box[3 * i + j]);
+            worst_k = std::max(worst_k, stage_k[3 * i + j]);
+          }
+        }
+        for (int q = 0; q < 3; ++q) {
+          const double r = R[3 * i + q];
+          fin = fin && std::isfinite(r);
+          if (!(scan[3 * i + q] <= r)) ++outside;
+          if (!(all[3 * i + q] <= 2 * r)) ++outside2;
+          if (std::isfinite(r) && r > 0) {
+            worst = std::max(worst, scan[3 * i + q] / r);
+            worst2 = std::max(worst2, all[3 * i + q] / (2 * r));
+          }
+        }
+        bounded += fin;
+      }
+      EXPECT_EQ(outside, 0) << batch::kernel_name(k) << ": a scan point outside x_old +- R";
+      EXPECT_EQ(outside2, 0) << batch::kernel_name(k) << ": a sampled dense-output point outside x_old +- 2 R";
+      EXPECT_EQ(stage_out, 0) << batch::kernel_name(k) << ": a dense stage's point outside its box or |k_j - k_0| above its bound";
+      // not vacuous: most steps finite with a finite box, and the box not far wider than the motion
+      EXPECT_GT(finite, n / 2) << batch::kernel_name(k);
+      EXPECT_GT(bounded, finite / 2) << batch::kernel_name(k);
+      EXPECT_GT(worst, 0.1) << batch::kernel_name(k);
+      std::printf("%s sinusoid %d adapting %d printed %d: %ld of %ld steps finite, %ld with a finite box; "
+                  "max |u - x_old| / R at the scan points %.3g, / (2 R) at 63 points %.3g; the dense stages' points "
+                  "/ their boxes %.3g, |k_j - k_0| / its bound %.3g\n",
+                  batch::kernel_name(k), cs.sinusoid, cs.adapting, cs.printed, finite, n, bounded, worst, worst2,
+                  worst_box, worst_k);
+    }
+  }
+}
+
 struct Runs {
   std::vector<batch::Outcome> out;
   std::vector<long> observed;

@@ -142,6 +142,69 @@ class Runner {
   };
   using Done = void (*)(void* ctx, long i, const Outcome& o);
 
+  /// DOP853: a box around x_old holding the dense output at the interior scan
+  /// points theta_m = m / 4 before its three extra stages k_13..15 are
+  /// evaluated. u(theta) = x_old + p(theta) + h sum_{j >= 13} beta_j(theta) k_j,
+  /// p from the step's stages; each k_j = k_0 + (k_j - k_0), the k_0 parts go
+  /// into p exactly and |k_j - k_0| is bounded over a box that holds its stage
+  /// point (fbound centred on k_0 = f(t, x_old), which lies in every such box),
+  /// the later stages' boxes growing by the earlier bounds. (Bounding |k_j|
+  /// itself, as before 2026-12-24, gave wider boxes: on issue 13's sweep the
+  /// screen, the events and the output grid then asked for the dense output on
+  /// 10.2 % of the lane-steps, now on 0.40 %; docs/performance.md.) Components
+  /// i < NB only (the reduced loop's phi_o enters neither f nor the events). t is the
+  /// time the model's bounds start from (the runner's min(t, t_left)), k the step's
+  /// stages k_0..k_12 (k_12 = f(t + h, x_new)). Public for its direct test
+  /// (batch::dense_radius, tests/integrate/batch_test.cpp), which also takes the
+  /// intermediate boxes and bounds from parts (if given: the three stage points' boxes,
+  /// then the bounds on |k_13 - k_0|, |k_14 - k_0|, |k_15 - k_0|).
+  static Box radius_dop853(const Model& m, const G& g0, const S& x_old, V t, V h, const S* k, Box* parts = nullptr) {
+    using namespace dop853;
+    constexpr int s13 = n_step_stages + 1;
+    const V ah = vabs(h);
+    Box b[3]{};  // the boxes of the dense stages' points
+    for (int i = 0; i < NB; ++i) {
+      V a13 = a[s13][0] * k[0].v[i], a14 = a[s13 + 1][0] * k[0].v[i], a15 = a[s13 + 2][0] * k[0].v[i];
+      D8::template terms<Row::a, s13, 1, s13>(a13, k, i);
+      D8::template terms<Row::a, s13 + 1, 1, s13>(a14, k, i);
+      D8::template terms<Row::a, s13 + 2, 1, s13>(a15, k, i);
+      a14 += a[s13 + 1][s13] * k[0].v[i];
+      a15 += (a[s13 + 2][s13] + a[s13 + 2][s13 + 1]) * k[0].v[i];
+      b[0].v[i] = vabs(h * a13);
+      b[1].v[i] = vabs(h * a14);
+      b[2].v[i] = vabs(h * a15);
+    }
+    const Box K13 = m.fbound(g0, x_old, t, h, b[0], k[0]);
+    for (int i = 0; i < NB; ++i) b[1].v[i] += ah * __builtin_fabs(a[s13 + 1][s13]) * K13.v[i];
+    const Box K14 = m.fbound(g0, x_old, t, h, b[1], k[0]);
+    for (int i = 0; i < NB; ++i)
+      b[2].v[i] += ah * (__builtin_fabs(a[s13 + 2][s13]) * K13.v[i] + __builtin_fabs(a[s13 + 2][s13 + 1]) * K14.v[i]);
+    const Box K15 = m.fbound(g0, x_old, t, h, b[2], k[0]);
+    if (parts) {  // for the test: the stage points' boxes and the bounds on |k_j - k_0|
+      for (int j = 0; j < 3; ++j) parts[j] = b[j];
+      parts[3] = K13;
+      parts[4] = K14;
+      parts[5] = K15;
+    }
+    Box R{};
+    auto point = [&](auto m_const, int i) {  // |u(theta_m) - x_old| bounded, component i
+      constexpr int m = decltype(m_const)::value;
+      V u = D8::dense_weight(m, 0) * k[0].v[i];
+      D8::template terms<Row::u, m, 1, s13>(u, k, i);
+      constexpr double c13 = D8::dense_weight(m, s13), c14 = D8::dense_weight(m, s13 + 1),
+                       c15 = D8::dense_weight(m, s13 + 2);
+      u += (c13 + c14 + c15) * k[0].v[i];
+      constexpr double w13 = __builtin_fabs(c13), w14 = __builtin_fabs(c14), w15 = __builtin_fabs(c15);
+      return vabs(h * u) + ah * (w13 * K13.v[i] + w14 * K14.v[i] + w15 * K15.v[i]);
+    };
+    for (int i = 0; i < NB; ++i) {
+      R.v[i] = vmax(point(rk::Int<1>{}, i), vmax(point(rk::Int<2>{}, i), point(rk::Int<3>{}, i)));
+      R.v[i] = 1.01 * R.v[i];
+    }
+    return R;
+  }
+
+
   Runner(const Numerics& p, const Model& m, void* ctx, Next next, Observe obs, Done done)
       : p_(p), m_(m), ctx_(ctx), next_(next), observe_(obs), done_(done) {
     n_out_ = static_cast<long>(__builtin_floor(p.horizon / p.dt_out * (1 + 1e-12)));
@@ -486,7 +549,7 @@ class Runner {
     // scan points the screen cannot clear.
     M ok{}, mon{};
     if (screened()) {
-      const Box box = radius_dop853(g0, t, h, k);
+      const Box box = radius_dop853(m_, g0, L_.x_old, vmin(t, L_.t_left), h, k);
       ok = screen(g0, t, h, box);
       if (monitored()) {
         // the peaks' and band's box: the scan points' doubled (not a bound on the dense
@@ -519,57 +582,6 @@ class Runner {
     return [this, &ref](int, V ts, const S& xs, S& ks) __attribute__((always_inline)) {
       m_.eval(vmin(ts, L_.t_left), xs, ks, nullptr, &ref);
     };
-  }
-
-  /// DOP853: a box around x_old holding the dense output at the interior scan
-  /// points theta_m = m / 4 before its three extra stages k_13..15 are
-  /// evaluated. u(theta) = x_old + p(theta) + h sum_{j >= 13} beta_j(theta) k_j,
-  /// p from the step's stages; each k_j = k_0 + (k_j - k_0), the k_0 parts go
-  /// into p exactly and |k_j - k_0| is bounded over a box that holds its stage
-  /// point (fbound centred on k_0 = f(t, x_old), which lies in every such box),
-  /// the later stages' boxes growing by the earlier bounds. (Bounding |k_j|
-  /// itself, as before 2026-12-24, gave wider boxes: on issue 13's sweep the
-  /// screen, the events and the output grid then asked for the dense output on
-  /// 10.2 % of the lane-steps, now on 0.40 %; docs/performance.md.) Components
-  /// 0-2 only: phi_o enters neither f nor the events.
-  Box radius_dop853(const G& g0, V t, V h, const S* k) const {
-    using namespace dop853;
-    constexpr int s13 = n_step_stages + 1;
-    const V ah = vabs(h);
-    Box b[3]{};  // the boxes of the dense stages' points
-    for (int i = 0; i < NB; ++i) {
-      V a13 = a[s13][0] * k[0].v[i], a14 = a[s13 + 1][0] * k[0].v[i], a15 = a[s13 + 2][0] * k[0].v[i];
-      D8::template terms<Row::a, s13, 1, s13>(a13, k, i);
-      D8::template terms<Row::a, s13 + 1, 1, s13>(a14, k, i);
-      D8::template terms<Row::a, s13 + 2, 1, s13>(a15, k, i);
-      a14 += a[s13 + 1][s13] * k[0].v[i];
-      a15 += (a[s13 + 2][s13] + a[s13 + 2][s13 + 1]) * k[0].v[i];
-      b[0].v[i] = vabs(h * a13);
-      b[1].v[i] = vabs(h * a14);
-      b[2].v[i] = vabs(h * a15);
-    }
-    const Box K13 = fbound(g0, t, h, b[0], k[0]);
-    for (int i = 0; i < NB; ++i) b[1].v[i] += ah * __builtin_fabs(a[s13 + 1][s13]) * K13.v[i];
-    const Box K14 = fbound(g0, t, h, b[1], k[0]);
-    for (int i = 0; i < NB; ++i)
-      b[2].v[i] += ah * (__builtin_fabs(a[s13 + 2][s13]) * K13.v[i] + __builtin_fabs(a[s13 + 2][s13 + 1]) * K14.v[i]);
-    const Box K15 = fbound(g0, t, h, b[2], k[0]);
-    Box R{};
-    auto point = [&](auto m_const, int i) {  // |u(theta_m) - x_old| bounded, component i
-      constexpr int m = decltype(m_const)::value;
-      V u = D8::dense_weight(m, 0) * k[0].v[i];
-      D8::template terms<Row::u, m, 1, s13>(u, k, i);
-      constexpr double c13 = D8::dense_weight(m, s13), c14 = D8::dense_weight(m, s13 + 1),
-                       c15 = D8::dense_weight(m, s13 + 2);
-      u += (c13 + c14 + c15) * k[0].v[i];
-      constexpr double w13 = __builtin_fabs(c13), w14 = __builtin_fabs(c14), w15 = __builtin_fabs(c15);
-      return vabs(h * u) + ah * (w13 * K13.v[i] + w14 * K14.v[i] + w15 * K15.v[i]);
-    };
-    for (int i = 0; i < NB; ++i) {
-      R.v[i] = vmax(point(rk::Int<1>{}, i), vmax(point(rk::Int<2>{}, i), point(rk::Int<3>{}, i)));
-      R.v[i] = 1.01 * R.v[i];
-    }
-    return R;
   }
 
   /// After a trial step on every lane (acc: accepted, fin: finite, x_try its
@@ -840,10 +852,6 @@ class Runner {
   /// The model's event screen, between a step's start (events g0) and the box
   /// x_old +- box its dense output stays in over [t, t + h].
   M screen(const G& g0, V t, V h, const Box& box) const { return m_.screen(g0, L_.x_old, vmin(t, L_.t_left), h, box); }
-  /// The model's bounds on |f_i - c_i|, i < NB, over the box x_old +- box during [t, t + h].
-  Box fbound(const G& g0, V t, V h, const Box& box, const S& c) const {
-    return m_.fbound(g0, L_.x_old, vmin(t, L_.t_left), h, box, c);
-  }
   bool screened() const { return Model::has_screen && !p_.scan_always; }
 
   static constexpr int n_scan = Rules::n_scan;

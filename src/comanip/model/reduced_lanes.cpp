@@ -50,6 +50,12 @@ void screen(const Problem& p, const double* t, const double* h, const double* x0
   else avx2::screen(p, t, h, x0, r, ok, K, c, n);
 }
 
+void dense_radius(const Problem& p, const double* t, const double* h, const double* x0, double* dev_scan,
+                  double* dev_all, double* R, double* stage_box, double* stage_k, long n, Kernel k) {
+  if (runnable(k) == Kernel::avx512) avx512::dense_radius(p, t, h, x0, dev_scan, dev_all, R, stage_box, stage_k, n);
+  else avx2::dense_radius(p, t, h, x0, dev_scan, dev_all, R, stage_box, stage_k, n);
+}
+
 void sincos(const double* x, double* s, double* c, long n, Kernel k) {
   if (runnable(k) == Kernel::avx512) avx512::sincos(x, s, c, n);
   else avx2::sincos(x, s, c, n);

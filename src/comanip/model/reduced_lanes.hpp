@@ -88,6 +88,18 @@ void rhs(const Problem& p, const double* t, const double* x, double* dx, long n,
 /// (for their test).
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
             double* c, long n, Kernel k = Kernel::best);
+/// Kernel k's DOP853 step of size h[i] from (t[i], x0[4 i .. 4 i + 3]) as the runner
+/// takes it (accepted or not), and the box radius_dop853 gives for its dense output
+/// before the dense stages are evaluated: R[3 i + j], j = 0..2; dev_scan[3 i + j] =
+/// max |u_j(theta) - x0_j| over the three scan points (theta as the runner computes
+/// them, the box's claim), dev_all[3 i + j] the same over theta = 1/64 .. 63/64 (what
+/// the runner's doubled box for the peaks assumes); stage_box[3 i + r] the largest
+/// |x_r - x0| / (box_r + slack) over the components of the dense stage r's point (r =
+/// 0..2: k_13..15) and its box in radius_dop853, stage_k[3 i + r] the same for |k_r - k_0|
+/// and its bound (the slack: rounding, in the kernel's comment); NaN where the step is
+/// not finite (for their test).
+void dense_radius(const Problem& p, const double* t, const double* h, const double* x0, double* dev_scan,
+                  double* dev_all, double* R, double* stage_box, double* stage_k, long n, Kernel k = Kernel::best);
 
 namespace avx2 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
@@ -96,6 +108,8 @@ void sincos_near(const double* a, const double* x, double* s, double* c, long n)
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
             double* c, long n);
+void dense_radius(const Problem& p, const double* t, const double* h, const double* x0, double* dev_scan,
+                  double* dev_all, double* R, double* stage_box, double* stage_k, long n);
 }  // namespace avx2
 namespace avx512 {
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
@@ -104,6 +118,8 @@ void sincos_near(const double* a, const double* x, double* s, double* c, long n)
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n);
 void screen(const Problem& p, const double* t, const double* h, const double* x0, const double* r, int* ok, double* K,
             double* c, long n);
+void dense_radius(const Problem& p, const double* t, const double* h, const double* x0, double* dev_scan,
+                  double* dev_all, double* R, double* stage_box, double* stage_k, long n);
 }  // namespace avx512
 
 }  // namespace batch

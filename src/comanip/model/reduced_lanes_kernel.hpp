@@ -392,6 +392,102 @@ void screen(const Problem& p, const double* t, const double* h, const double* x0
   }
 }
 
+
+void dense_radius(const Problem& p, const double* t, const double* h, const double* x0, double* dev_scan,
+                  double* dev_all, double* R, double* stage_box, double* stage_k, long n) {
+  using Run = Runner<ReducedLanes>;
+  using D8 = Run::D8;
+  using Rules = Run::Rules;
+  const ReducedLanes m(p);
+  for (long i = 0; i < n; i += W) {
+    const int cnt = n - i < W ? static_cast<int>(n - i) : W;
+    V tv{}, hv{};
+    ReducedLanes::S xv{};
+    for (int l = 0; l < cnt; ++l) {
+      tv[l] = t[i + l];
+      hv[l] = h[i + l];
+      for (int k = 0; k < ReducedLanes::N; ++k) xv.v[k][l] = x0[4 * (i + l) + k];
+    }
+    for (int l = cnt; l < W; ++l) {  // a harmless step in unused lanes
+      xv.v[2][l] = 1;
+      hv[l] = 1e-3;
+    }
+    // the runner's step_dop853 up to the box, accepted or not (the box must hold either way)
+    ReducedLanes::S k[dop853::n_stages], x8;
+    ReducedLanes::G g0, g12;
+    m.eval(tv, xv, k[0], &g0);
+    const ReducedLanes::Ref ref = m.reference(xv, g0);
+    auto f = [&](int, V ts, const ReducedLanes::S& xs, ReducedLanes::S& ks) { m.eval(ts, xs, ks, nullptr, &ref); };
+    M fin;
+    D8::attempt(f, tv, hv, xv, k, x8, fin, p.atol, p.rtol);
+    m.eval(tv + hv, x8, k[dop853::n_step_stages], &g12);
+    ReducedLanes::Box parts[6];
+    const ReducedLanes::Box box = Run::radius_dop853(m, g0, xv, tv, hv, k, parts);
+    D8::dense_stages(f, tv, hv, xv, k);
+    // each dense stage's point x_old + h sum_j a[r][j] k_j (summed here over the whole
+    // tableau row, per lane in long double) against its box, and |k_r - k_0| against
+    // its bound. Both hold with equality where the box is the stage's offset itself
+    // (k_13's) and f is monotone over it, so they are compared with a slack for the
+    // rounding of the runner's sums (1e-9 relative, 4 ulp of the values): the ratio is
+    // dev / (bound + slack); the test must fail for a wrong box (the deliberate errors of
+    // docs/architecture.md).
+    constexpr double ulp = 0x1p-52;
+    auto ratio = [](long double dev, double bound, double slack) {
+      const long double b = static_cast<long double>(bound) + slack;
+      return b > 0 ? static_cast<double>(dev / b) : dev > 0 ? __builtin_inf() : 0.0;
+    };
+    for (int j = 0; j < 3; ++j) {
+      const int row = dop853::n_step_stages + 1 + j;
+      for (int l = 0; l < cnt; ++l) {
+        double wb = 0, wk = 0;
+        for (int q = 0; q < ReducedLanes::NB; ++q) {
+          long double off = 0;
+          for (int s = 0; s < row; ++s) off += static_cast<long double>(dop853::a[row][s]) * k[s].v[q][l];
+          const long double dev_x = __builtin_fabsl(hv[l] * off);
+          const double k0 = k[0].v[q][l], kr = k[row].v[q][l];
+          const long double dev_k = __builtin_fabsl(static_cast<long double>(kr) - k0);
+          const double bx = parts[j].v[q][l], bk = parts[3 + j].v[q][l];
+          wb = __builtin_fmax(wb, ratio(dev_x, bx, 1e-9 * bx + 4 * ulp * __builtin_fabs(xv.v[q][l])));
+          wk = __builtin_fmax(wk, ratio(dev_k, bk, 1e-9 * bk + 4 * ulp * (__builtin_fabs(k0) + __builtin_fabs(kr))));
+        }
+        stage_box[3 * (i + l) + j] = fin[l] ? wb : __builtin_nan("");
+        stage_k[3 * (i + l) + j] = fin[l] ? wk : __builtin_nan("");
+      }
+    }
+    V r[7][ReducedLanes::N];
+    for (int q = 0; q < ReducedLanes::N; ++q) {
+      V rq[7];
+      D8::dense_coefficients(hv, xv, x8, k, q, rq);
+      for (int j = 0; j < 7; ++j) r[j][q] = rq[j];
+    }
+    struct Coef {  // r[j] indexable by component, as D8::dense takes it
+      const V* c;
+      V operator[](int q) const { return c[q]; }
+    };
+    const Coef rc[7] = {{r[0]}, {r[1]}, {r[2]}, {r[3]}, {r[4]}, {r[5]}, {r[6]}};
+    V scan[ReducedLanes::NB]{}, all[ReducedLanes::NB]{};
+    constexpr int n_theta = 64;
+    for (int j = 1; j < n_theta; ++j) {  // theta = j / 64 and, as the runner takes them, the scan points
+      const bool at_scan = j % (n_theta / (Rules::n_scan + 1)) == 0;
+      const V th = at_scan ? (Rules::scan_point(tv, tv + hv, j / (n_theta / (Rules::n_scan + 1))) - tv) / hv
+                           : splat(static_cast<double>(j) / n_theta);
+      ReducedLanes::S u;
+      D8::dense(th, xv, rc, u);
+      for (int q = 0; q < ReducedLanes::NB; ++q) {
+        const V d = vabs(u.v[q] - xv.v[q]);
+        all[q] = vmax(all[q], d);
+        if (at_scan) scan[q] = vmax(scan[q], d);
+      }
+    }
+    for (int l = 0; l < cnt; ++l)
+      for (int q = 0; q < ReducedLanes::NB; ++q) {
+        dev_scan[3 * (i + l) + q] = fin[l] ? scan[q][l] : __builtin_nan("");
+        dev_all[3 * (i + l) + q] = fin[l] ? all[q][l] : __builtin_nan("");
+        R[3 * (i + l) + q] = box.v[q][l];
+      }
+  }
+}
+
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #else
@@ -402,6 +498,8 @@ void sincos(const double*, double*, double*, long) {}
 void sincos_near(const double*, const double*, double*, double*, long) {}
 void rhs(const Problem&, const double*, const double*, double*, long) {}
 void screen(const Problem&, const double*, const double*, const double*, const double*, int*, double*, double*, long) {}
+void dense_radius(const Problem&, const double*, const double*, const double*, double*, double*, double*, double*,
+                  double*, long) {}
 }  // namespace comanip::batch::COMANIP_LANE_NS
 
 #endif
