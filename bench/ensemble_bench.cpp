@@ -5,6 +5,7 @@
 //   build-bench/bin/ensemble_bench --benchmark_min_time=1
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <vector>
@@ -100,13 +101,41 @@ void trajectory(benchmark::State& st) {
   st.counters["rhs_evals"] = static_cast<double>(rhs_evals);
   st.counters["trajectories_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
+}  // namespace
+namespace batch::width1 {  // bench/lanes_width1.cpp
+void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done);
+}  // namespace batch::width1
+namespace {
+
+/// n starts x0[4 i ..] through the width-1 runner, each outcome to done (no observer).
+void integrate_width1(const batch::Problem& p, const double* x0, long n, void* ctx, batch::Done done) {
+  struct Array {
+    const double* x0;
+    long n, next;
+    void* ctx;
+    batch::Done done;
+  } a{x0, n, 0, ctx, done};
+  auto next = [](void* c, double* x) -> long {
+    auto* a = static_cast<Array*>(c);
+    if (a->next >= a->n) return -1;
+    std::copy(a->x0 + 4 * a->next, a->x0 + 4 * a->next + 4, x);
+    return a->next++;
+  };
+  auto obs = [](void*, long, double, const double*, const double*) {};
+  auto fin = [](void* c, long i, const batch::Outcome& o) {
+    auto* a = static_cast<Array*>(c);
+    a->done(a->ctx, i, o);
+  };
+  batch::width1::integrate(p, &a, next, obs, fin);
+}
+
 // The same trajectory in the SIMD lanes: a batch of 1024 copies of the fig8 start
 // (integrate/batch.hpp), time per trajectory = time per batch / 1024, with
 // Dormand-Prince 5(4) (B = odeint) or DOP853 (B = dop853). The final state must
 // match the scalar backend's (the algorithm is the same; only the lanes'
 // trigonometry and FMA contraction differ): gap_to_scalar, an error if > 1e-9.
 constexpr long lanes_batch = 1024;
-template <Backend B>
+template <Backend B, bool width1 = false>
 void trajectory_lanes(benchmark::State& st) {
   Config c = settings();
   c.integrator.rtol = std::pow(10.0, -static_cast<double>(st.range(0)));
@@ -122,7 +151,8 @@ void trajectory_lanes(benchmark::State& st) {
   auto observe = [](void*, long, double, const double*, const double*) {};
   auto done = [](void* ctx, long i, const batch::Outcome& o) { static_cast<Out*>(ctx)->o[static_cast<std::size_t>(i)] = o; };
   for (auto _ : st) {
-    batch::integrate(*prob, starts.data(), lanes_batch, &out, observe, done);
+    if constexpr (width1) integrate_width1(*prob, starts.data(), lanes_batch, &out, done);
+    else batch::integrate(*prob, starts.data(), lanes_batch, &out, observe, done);
     benchmark::DoNotOptimize(out.o.data());
   }
   const auto r = integrate(ReducedModel(c.params), x0, c.integrator, B);
@@ -132,7 +162,7 @@ void trajectory_lanes(benchmark::State& st) {
     for (int k = 0; k < 4; ++k) gap = std::max(gap, std::abs(o.x_end[k] - r.x_end[k]));
   }
   if (gap > 1e-9) return st.SkipWithError("lanes and the scalar backend disagree");
-  st.SetLabel(batch::kernel_name(batch::Kernel::best));
+  st.SetLabel(width1 ? "width 1 (AVX2 + FMA)" : batch::kernel_name(batch::Kernel::best));
   st.counters["batch"] = static_cast<double>(lanes_batch);
   for (int k = 0; k < 4; ++k) st.counters[fmt::format("x_end_{}", k)] = out.o[0].x_end[k];
   st.counters["steps"] = static_cast<double>(out.o[0].steps);
@@ -145,6 +175,11 @@ void trajectory_lanes(benchmark::State& st) {
 }
 BENCHMARK(trajectory_lanes<Backend::odeint>)->Name("trajectory/lanes")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(trajectory_lanes<Backend::dop853>)->Name("trajectory/lanes_dop853")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
+// The same batch through the lanes' runner at width 1 (bench/lanes_width1.cpp), against
+// trajectory/odeint and trajectory/dop853 (RkStepper, the one-trajectory driver of the same
+// methods): issue 13, item 2's "which is faster".
+BENCHMARK(trajectory_lanes<Backend::odeint, true>)->Name("trajectory/lanes_w1")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(trajectory_lanes<Backend::dop853, true>)->Name("trajectory/lanes_dop853_w1")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(trajectory<CvodeStepper<ReducedModel>>)->Name("trajectory/cvode")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(trajectory<Dopri5Stepper<ReducedModel>>)->Name("trajectory/odeint")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(trajectory<Dop853Stepper<ReducedModel>>)->Name("trajectory/dop853")->ArgName("rtol_exp")->DenseRange(4, 10, 2)->Unit(benchmark::kMicrosecond);

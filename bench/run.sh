@@ -2,7 +2,8 @@
 # The performance table of the README in one run: builds the benchmarks
 # (build-bench/, Release), runs bench/ensemble_bench and the SciPy peers on the
 # same reduced closed loop, and writes OUT_DIR/{ensemble.json,peers.csv,
-# work-precision.csv,speed.csv}; the tables go to stdout.
+# work-precision.csv,speed.csv}; the tables go to stdout. Last, bench/simd_library_bench
+# (OUT_DIR/simd-library.json: the lanes' sin/cos and pow against the SIMD libraries).
 #   bash bench/run.sh [OUT_DIR] [BASE]     (default out/bench; about 6 minutes)
 # With BASE (a commit, e.g. the one before a refactor) it also builds BASE
 # (Release, OUT_DIR/base-build) and runs its ensemble_bench in the same command,
@@ -15,7 +16,7 @@ base=${2:-}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 . "$top/bench/lib.sh"
-targets=(comanip_cli ensemble_bench forcemap_bench)
+targets=(comanip_cli ensemble_bench forcemap_bench simd_library_bench)
 if [[ -n "$base" ]]; then bench_build_base "$base" "$out" comanip_cli ensemble_bench; fi
 echo "bench: building the working tree" >&2
 bench_build "$top" "$top/build-bench" "${targets[@]}"
@@ -35,3 +36,7 @@ if [[ -n "$base" ]]; then
   column -s, -t "$out/ratio.csv"
 fi
 /usr/bin/python3 "$top/bench/peers.py" "$top/build-bench" "$out/ensemble.json" "$out"
+echo "bench: simd_library_bench (the lanes' sin/cos and pow against SLEEF, xsimd, Highway)" >&2
+"$top/build-bench/bin/simd_library_bench" --benchmark_min_time=0.5 --benchmark_repetitions=3 \
+  --benchmark_report_aggregates_only=true --benchmark_format=json >"$out/simd-library.json.partial"
+mv "$out/simd-library.json.partial" "$out/simd-library.json"

@@ -16,6 +16,7 @@ packages=(
   libtomlplusplus-dev    # toml++
   libfmt-dev             # fmt
   libbenchmark-dev       # Google Benchmark (bench/)
+  libxsimd-dev libhwy-dev  # xsimd 8.1, Highway 1.0.3: only bench/simd_library_bench.cpp, the lanes' sin/cos and pow against them
   libopenmpi-dev openmpi-bin  # MPI build option
   python3 python3-matplotlib python3-numpy  # plots
   python3-scipy          # bench/peers.py: SciPy peers of the benchmarks

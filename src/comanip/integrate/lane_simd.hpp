@@ -2,7 +2,8 @@
 // The SIMD lanes' number type and its elementary functions, for one
 // instruction set per translation unit (integrate/batch.hpp): included by a
 // model's kernel TU (e.g. model/reduced_lanes_avx2.cpp) after it defines
-//   COMANIP_LANE_WIDTH  W, doubles per register (4: AVX2 + FMA, 8: AVX-512)
+//   COMANIP_LANE_WIDTH  W, doubles per register (4: AVX2 + FMA, 8: AVX-512; 1: the
+//                       runner at width 1, compiled for AVX2 + FMA, bench/lanes_width1.cpp only)
 //   COMANIP_LANE_NS     the namespace of that TU's entry points (avx2, avx512)
 // Everything here is in an unnamed namespace inside comanip::batch::COMANIP_LANE_NS,
 // so no function is shared with code for another instruction set.
@@ -53,11 +54,16 @@ using Native = __m512d;  ///< V's intrinsic type, for SLEEF
 COMANIP_LANE_FN V sleef_pow(V x, V y) { return V(Sleef_powd8_u10avx512f(static_cast<Native>(x), static_cast<Native>(y))); }
 COMANIP_LANE_FN V sleef_sin(V x) { return V(Sleef_sind8_u10avx512f(static_cast<Native>(x))); }
 COMANIP_LANE_FN V sleef_cos(V x) { return V(Sleef_cosd8_u10avx512f(static_cast<Native>(x))); }
-#else
+#elif COMANIP_LANE_WIDTH == 4
 using Native = __m256d;
 COMANIP_LANE_FN V sleef_pow(V x, V y) { return V(Sleef_powd4_u10avx2(static_cast<Native>(x), static_cast<Native>(y))); }
 COMANIP_LANE_FN V sleef_sin(V x) { return V(Sleef_sind4_u10avx2(static_cast<Native>(x))); }
 COMANIP_LANE_FN V sleef_cos(V x) { return V(Sleef_cosd4_u10avx2(static_cast<Native>(x))); }
+#else  // W = 1: only bench/lanes_width1.cpp (the runner at width 1 against the one-trajectory driver)
+static_assert(COMANIP_LANE_WIDTH == 1, "lanes of 1, 4 or 8 doubles");
+COMANIP_LANE_FN V sleef_pow(V x, V y) { return V(Sleef_pow_u10(x[0], y[0])); }
+COMANIP_LANE_FN V sleef_sin(V x) { return V(Sleef_sin_u10(x[0])); }
+COMANIP_LANE_FN V sleef_cos(V x) { return V(Sleef_cos_u10(x[0])); }
 #endif
 /// pow per lane (SLEEF, <= 1.0 ulp; libstdc++'s simd pow calls scalar pow once per
 /// lane: DOPRI5's lanes 0.79x as fast, measured in bench/ensemble_bench).
@@ -89,9 +95,12 @@ COMANIP_LANE_FN V vmin(V a, V b) {
 COMANIP_LANE_FN V vmax(V a, V b) {
   return V(_mm512_mask_max_pd(static_cast<Native>(a), 0xff, static_cast<Native>(b), static_cast<Native>(a)));
 }
-#else
+#elif COMANIP_LANE_WIDTH == 4
 COMANIP_LANE_FN V vmin(V a, V b) { return V(_mm256_min_pd(static_cast<Native>(b), static_cast<Native>(a))); }
 COMANIP_LANE_FN V vmax(V a, V b) { return V(_mm256_max_pd(static_cast<Native>(b), static_cast<Native>(a))); }
+#else
+COMANIP_LANE_FN V vmin(V a, V b) { return V(_mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(b[0]), _mm_set_sd(a[0])))); }
+COMANIP_LANE_FN V vmax(V a, V b) { return V(_mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(b[0]), _mm_set_sd(a[0])))); }
 #endif
 COMANIP_LANE_FN M is_finite(V x) { return vabs(x) < splat(__builtin_inf()); }  // false for NaN and inf
 /// Some lane of m set.
@@ -104,10 +113,12 @@ COMANIP_LANE_FN bool any(M m) { return stdx::any_of(m); }
 COMANIP_LANE_FN V fnmadd(V a, double b, V c) {
   return V(_mm512_fnmadd_pd(static_cast<Native>(a), _mm512_set1_pd(b), static_cast<Native>(c)));
 }
-#else
+#elif COMANIP_LANE_WIDTH == 4
 COMANIP_LANE_FN V fnmadd(V a, double b, V c) {
   return V(_mm256_fnmadd_pd(static_cast<Native>(a), _mm256_set1_pd(b), static_cast<Native>(c)));
 }
+#else
+COMANIP_LANE_FN V fnmadd(V a, double b, V c) { return V(__builtin_fma(-a[0], b, c[0])); }
 #endif
 
 /// sin and cos of every lane, |error| <= 1 ulp of 1 for |x| <= 1e5 (tests/integrate/batch_test.cpp).
