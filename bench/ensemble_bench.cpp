@@ -5,7 +5,6 @@
 //   build-bench/bin/ensemble_bench --benchmark_min_time=1
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <vector>
@@ -107,28 +106,6 @@ void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done don
 }  // namespace batch::width1
 namespace {
 
-/// n starts x0[4 i ..] through the width-1 runner, each outcome to done (no observer).
-void integrate_width1(const batch::Problem& p, const double* x0, long n, void* ctx, batch::Done done) {
-  struct Array {
-    const double* x0;
-    long n, next;
-    void* ctx;
-    batch::Done done;
-  } a{x0, n, 0, ctx, done};
-  auto next = [](void* c, double* x) -> long {
-    auto* a = static_cast<Array*>(c);
-    if (a->next >= a->n) return -1;
-    std::copy(a->x0 + 4 * a->next, a->x0 + 4 * a->next + 4, x);
-    return a->next++;
-  };
-  auto obs = [](void*, long, double, const double*, const double*) {};
-  auto fin = [](void* c, long i, const batch::Outcome& o) {
-    auto* a = static_cast<Array*>(c);
-    a->done(a->ctx, i, o);
-  };
-  batch::width1::integrate(p, &a, next, obs, fin);
-}
-
 // The same trajectory in the SIMD lanes: a batch of 1024 copies of the fig8 start
 // (integrate/batch.hpp), time per trajectory = time per batch / 1024, with
 // Dormand-Prince 5(4) (B = odeint) or DOP853 (B = dop853). The final state must
@@ -151,7 +128,7 @@ void trajectory_lanes(benchmark::State& st) {
   auto observe = [](void*, long, double, const double*, const double*) {};
   auto done = [](void* ctx, long i, const batch::Outcome& o) { static_cast<Out*>(ctx)->o[static_cast<std::size_t>(i)] = o; };
   for (auto _ : st) {
-    if constexpr (width1) integrate_width1(*prob, starts.data(), lanes_batch, &out, done);
+    if constexpr (width1) batch::integrate(batch::width1::integrate, *prob, starts.data(), lanes_batch, &out, observe, done);
     else batch::integrate(*prob, starts.data(), lanes_batch, &out, observe, done);
     benchmark::DoNotOptimize(out.o.data());
   }

@@ -204,7 +204,6 @@ class Runner {
     return R;
   }
 
-
   Runner(const Numerics& p, const Model& m, void* ctx, Next next, Observe obs, Done done)
       : p_(p), m_(m), ctx_(ctx), next_(next), observe_(obs), done_(done) {
     n_out_ = static_cast<long>(__builtin_floor(p.horizon / p.dt_out * (1 + 1e-12)));

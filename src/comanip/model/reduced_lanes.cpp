@@ -9,12 +9,20 @@
 namespace comanip {
 namespace batch {
 
+namespace {
+/// Kernel k's integrate() (throws as runnable() if this CPU cannot run k).
+Entry entry(Kernel k) { return runnable(k) == Kernel::avx512 ? Entry{avx512::integrate} : Entry{avx2::integrate}; }
+}  // namespace
+
 void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done done, Kernel k) {
-  if (runnable(k) == Kernel::avx512) avx512::integrate(p, ctx, next, observe, done);
-  else avx2::integrate(p, ctx, next, observe, done);
+  entry(k)(p, ctx, next, observe, done);
 }
 
 void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done, Kernel k) {
+  integrate(entry(k), p, x0, n, ctx, observe, done);
+}
+
+void integrate(Entry e, const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done) {
   struct Array {
     const double* x0;
     long n, next;
@@ -36,7 +44,7 @@ void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe ob
     auto* a = static_cast<Array*>(c);
     a->done(a->ctx, i, o);
   };
-  integrate(p, &a, next, obs, fin, k);
+  e(p, &a, next, obs, fin);
 }
 
 void rhs(const Problem& p, const double* t, const double* x, double* dx, long n, Kernel k) {

@@ -70,6 +70,11 @@ void integrate(const Problem& p, void* ctx, Next next, Observe observe, Done don
 /// The same for the starts x0[4 i .. 4 i + 3], i in [0, n) (ids i).
 void integrate(const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done,
                Kernel k = Kernel::best);
+/// A kernel's own integrate() (avx2::integrate, avx512::integrate, or another build of
+/// model/reduced_lanes_kernel.hpp, such as bench/lanes_width1.cpp's).
+using Entry = void (*)(const Problem& p, void* ctx, Next next, Observe observe, Done done);
+/// The starts x0[4 i ..] as above, through the kernel entry e.
+void integrate(Entry e, const Problem& p, const double* x0, long n, void* ctx, Observe observe, Done done);
 
 /// Kernel k's sin and cos of x[0..n) (for their test).
 void sincos(const double* x, double* s, double* c, long n, Kernel k = Kernel::best);

@@ -392,7 +392,6 @@ void screen(const Problem& p, const double* t, const double* h, const double* x0
   }
 }
 
-
 void dense_radius(const Problem& p, const double* t, const double* h, const double* x0, double* dev_scan,
                   double* dev_all, double* R, double* stage_box, double* stage_k, long n) {
   using Run = Runner<ReducedLanes>;
