@@ -599,18 +599,28 @@ class Runner {
     if (skip) {
       for (int i = 0; i < NE; ++i) crossed |= Rules::crosses(g0.v[i], L_.g.v[i]);
     }
-    // the monitor's interior points are the scan's (one evaluation, the same bits
+    // the monitor's interior points are the scan's (one interpolation, the same bits
     // whether the scan or the monitor asked for them: a lane's numbers never
     // depend on the other lanes)
     const bool scan_points = !skip || any(crossed);
-    const bool points = scan_points || (monitored() && any(acc & monitor_wants()));
+    const bool mon_points = monitored() && any(acc & monitor_wants());
     S xs[n_scan];
-    if (points) {
+    V qs[n_scan][NQ > 0 ? NQ : 1];
+    if (scan_points || mon_points) {
       for (int k = 1; k <= n_scan; ++k) {
-        const V tb = Rules::scan_point(L_.t_old, L_.t_new, k);
+        const V tk = Rules::scan_point(L_.t_old, L_.t_new, k), tb = vmin(tk, L_.t_left);
         S unused;
-        interpolate(tb, xs[k - 1]);
-        m_.eval(vmin(tb, L_.t_left), xs[k - 1], unused, &gs[k - 1]);
+        interpolate(tk, xs[k - 1]);
+        // A screened model's quantities here come from peaks_at() whether or not the
+        // scan needs the events too: the same function with the screen on or off, so
+        // the same bits (eval()'s, from code the compiler fuses differently, can differ
+        // in the last bits); where the scan does not need the events, only them. An
+        // unscreened model scans every step and takes them from eval()'s events.
+        if constexpr (NQ > 0 && Model::has_screen)
+          if (mon_points) m_.peaks_at(tb, xs[k - 1], qs[k - 1]);
+        if (scan_points) m_.eval(tb, xs[k - 1], unused, &gs[k - 1]);
+        if constexpr (NQ > 0 && !Model::has_screen)
+          if (mon_points) m_.peaks(gs[k - 1], qs[k - 1]);
       }
     }
     if (scan_points) {
@@ -631,7 +641,7 @@ class Runner {
     // one lane at a time only where an event was crossed or a step underflowed
     const M visit = (acc & crossed) | (rejected & !(L_.dt > Rules::min_step(L_.t_new)));
     if (any(visit)) visit_lanes(visit, acc, fin, g0, gs, h, x_try);
-    if (monitored()) monitor(acc & !ended_, xs, gs);
+    if (monitored()) monitor(acc & !ended_, xs, qs);
   }
 
   /// settle()'s lanes one at a time: an accepted step with a sign change (scan),
@@ -708,9 +718,9 @@ class Runner {
   /// After the event scan: the peaks and band entry of the lanes in mon (accepted,
   /// not ended), from the step's ends (monitor_need() took the quantities and the
   /// band there) and, where monitor_need() asked for them, its
-  /// scan points (xs, gs: the states and events there, which settle() evaluated
-  /// for those lanes) and rk::StepPeaks' search.
-  void monitor(M mon, const S* xs, const G* gs) {
+  /// scan points (xs, qs: the states and the quantities there, which settle()
+  /// evaluated for those lanes) and rk::StepPeaks' search.
+  void monitor(M mon, const S* xs, const V (*qs)[NQ > 0 ? NQ : 1]) {
     if constexpr (NQ > 0) {
       V q[Peaks::n_points][NQ], b[Peaks::n_points];
       constexpr int e = Peaks::n_points - 1;
@@ -731,7 +741,7 @@ class Runner {
       if (!any(any_q | nb)) return;
       for (int k = 1; k < e; ++k) {
         b[k] = m_.band(xs[k - 1]);
-        m_.peaks(gs[k - 1], q[k]);
+        for (int j = 0; j < NQ; ++j) q[k][j] = qs[k - 1][j];
       }
       if (any(any_q)) {
         auto q_at = [&](V theta, V* out) {
