@@ -141,7 +141,9 @@ CertifiedSet compute_certified_set(const ModelParams& p, double horizon, bool id
   const Range vo = signal_range(p.motion.v_o, t0, t1), w = signal_range(p.motion.phi_dot, t0, t1);
   auto vw = [&](double e1, double e2, double dh) { return lyapunov(e1, e2, dh, delta, kd); };
   // Coarse grid over (eps1, eps2) x (v_o, phi_dot) values; delta_hat from the closed form.
-  const int ne = 401, nm = 9;
+  // A signal's range that is one value (a constant signal) is one grid value: its other
+  // nm - 1 would repeat the same values, which never beat the minimum (strictly less).
+  const int ne = 401, nm = 9, na = vo.lo == vo.hi ? 1 : nm, nb = w.lo == w.hi ? 1 : nm;
   std::vector<double> es(ne), sn(ne), cs(ne);
   for (int i = 0; i < ne; ++i) {
     es[i] = -half_pi + std::numbers::pi * (i + 0.5) / ne;
@@ -149,9 +151,9 @@ CertifiedSet compute_certified_set(const ModelParams& p, double horizon, bool id
     cs[i] = std::cos(es[i]);
   }
   struct Best { double v, e1, e2, vo, w; } best{std::numeric_limits<double>::infinity(), 0, 0, 0, 0};
-  for (int a = 0; a < nm; ++a) {
-    const double v_o = nm == 1 ? vo.lo : vo.lo + (vo.hi - vo.lo) * a / (nm - 1);
-    for (int b = 0; b < nm; ++b) {
+  for (int a = 0; a < na; ++a) {
+    const double v_o = vo.lo + (vo.hi - vo.lo) * a / (nm - 1);
+    for (int b = 0; b < nb; ++b) {
       const double wv = w.lo + (w.hi - w.lo) * b / (nm - 1);
       for (int i = 0; i < ne; ++i) {
         for (int j = 0; j < ne; ++j) {
