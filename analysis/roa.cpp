@@ -2,6 +2,8 @@
 // Rows stream to OUT.partial in sample order (one fsync per chunk); the file is
 // renamed to OUT when the sweep is complete. --resume continues a partial file
 // written with the same settings, so a killed sweep loses and repeats nothing.
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <string_view>
 #include <unistd.h>
 
 #include "comanip/analysis/progress.hpp"
@@ -110,22 +113,37 @@ std::string format_row(const RoaRow& r) {
 }
 
 /// The summary's view of one CSV data line (the inverse of format_row for what it needs).
-bool parse_row(const std::string& line, RoaRow& r) {
-  std::vector<std::string> cells;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) cells.push_back(cell);
-  if (cells.size() < 11) return false;
-  r.index = std::stol(cells[0]);
-  r.eps1 = rad(std::stod(cells[1]));
-  r.eps2 = rad(std::stod(cells[2]));
-  r.d_hat = std::stod(cells[3]);
+/// Cells split in place and numbers read by std::from_chars (correctly rounded, as
+/// strtod in the C locale, without its locale and allocations: the whole run parses
+/// every row it writes once).
+bool parse_row(std::string_view line, RoaRow& r) {
+  std::string_view cells[12];
+  std::size_t n = 0;
+  for (std::size_t at = 0; n < 12;) {
+    const std::size_t comma = n < 11 ? line.find(',', at) : std::string_view::npos;
+    cells[n++] = line.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at);
+    if (comma == std::string_view::npos) break;
+    at = comma + 1;
+  }
+  if (n < 11) return false;
+  auto number = [&](std::string_view c, auto& v) {
+    const auto [end, err] = std::from_chars(c.data(), c.data() + c.size(), v);
+    if (err != std::errc{} || end == c.data())
+      throw std::invalid_argument(fmt::format("roa: not a number '{}' in the CSV row '{}'", c, line));
+  };
+  double e1 = 0, e2 = 0;
+  number(cells[0], r.index);
+  number(cells[1], e1);
+  number(cells[2], e2);
+  r.eps1 = rad(e1);
+  r.eps2 = rad(e2);
+  number(cells[3], r.d_hat);
   for (int k = 0; k < 6; ++k)
     if (cells[4] == to_string(static_cast<Fate>(k))) r.fate = static_cast<Fate>(k);
-  r.t_end = std::stod(cells[5]);
+  number(cells[5], r.t_end);
   r.in_43 = cells[9] == "1";
   r.in_certified = cells[10] == "1";
-  r.reason = cells.size() > 11 ? cells[11] : "";
+  r.reason = n > 11 ? std::string(cells[11]) : std::string();
   return true;
 }
 
@@ -292,11 +310,12 @@ int run_roa_cmd(const RoaOptions& o) {
       text = ranks.receive(static_cast<int>(k % ranks.size), static_cast<int>(k % 1000000));
     }
     std::fputs(text.c_str(), f);
-    std::stringstream lines(text);
-    std::string line;
     RoaRow r;
-    while (std::getline(lines, line))
-      if (parse_row(line, r)) summary.add(r);
+    for (std::size_t at = 0; at < text.size();) {
+      const std::size_t nl = std::min(text.find('\n', at), text.size());
+      if (parse_row(std::string_view(text).substr(at, nl - at), r)) summary.add(r);
+      at = nl + 1;
+    }
     report(std::min(start + chunk, total));
   }
   const bool ok = std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;

@@ -34,7 +34,10 @@ struct TuneOptions {
 
 std::string join(const std::vector<double>& v) {
   std::string s;
-  for (double x : v) s += (s.empty() ? "" : ",") + fmt::format("{}", x);
+  for (double x : v) {  // (not "" + format(): GCC 12's -Wstringop-overflow misfires on it in the unity build)
+    if (!s.empty()) s += ',';
+    s += fmt::format("{}", x);
+  }
   return s;
 }
 
