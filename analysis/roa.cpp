@@ -128,7 +128,7 @@ bool parse_row(std::string_view line, RoaRow& r) {
   if (n < 11) return false;
   auto number = [&](std::string_view c, auto& v) {
     const auto [end, err] = std::from_chars(c.data(), c.data() + c.size(), v);
-    if (err != std::errc{} || end == c.data())
+    if (err != std::errc{} || end != c.data() + c.size())  // the whole cell
       throw std::invalid_argument(fmt::format("roa: not a number '{}' in the CSV row '{}'", c, line));
   };
   double e1 = 0, e2 = 0;

@@ -20,6 +20,22 @@ TEST_F(Cli, RoaRejectsBadInput) {
   expect_bad_input(sweep + " --resume --out R.csv", "--resume");
 }
 
+// --resume re-reads the partial file's rows for the summary: a row whose number
+// does not parse is a clear error naming it, and the partial file is left as it was.
+TEST_F(Cli, RoaResumeNamesAGarbledRow) {
+  const std::string small = "roa --samples 40 --set integrator.horizon=5";
+  ASSERT_EQ(run(small + " --out G.csv").status, 0);
+  std::string csv = slurp(dir / "G.csv");
+  const std::size_t row = csv.find("\n0,");
+  ASSERT_NE(row, std::string::npos);
+  const std::size_t cell = row + 3, end = csv.find(',', cell);
+  csv.replace(cell, end - cell, "1.5e");
+  csv.resize(csv.find('\n', csv.find("\n5,") + 1) + 1);  // the first six rows: a partial file
+  write("G.csv.partial", csv);
+  expect_bad_input(small + " --resume --out G.csv", "not a number '1.5e'");
+  EXPECT_EQ(slurp(dir / "G.csv.partial"), csv);
+}
+
 TEST_F(Cli, RoaIsIdenticalForOneAndTwoThreads) {
   const Outcome a = shell("OMP_NUM_THREADS=1 '" COMANIP_BINARY "' " + sweep + " --out A.csv");
   const Outcome b = run(sweep + " --out B.csv");  // OpenMP default: both cores
