@@ -79,14 +79,14 @@ endif()
 set(COMANIP_AVX512_FLAGS -mavx2 -mfma -mavx512f -mavx512dq -mavx512vl
     $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
-# Revision stamped into every CSV's metadata.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE COMANIP_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0)
-  set(COMANIP_GIT_REVISION unknown)
-endif()
+# Revision stamped into every CSV's metadata: generated/comanip/revision.cpp, written
+# at configure time and brought up to date by every build (cmake/revision.cmake).
 configure_file(src/comanip/version.hpp.in ${CMAKE_BINARY_DIR}/generated/comanip/version.hpp @ONLY)
+set(COMANIP_REVISION_CPP ${CMAKE_BINARY_DIR}/generated/comanip/revision.cpp)
+set(_comanip_revision ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${COMANIP_REVISION_CPP}
+    -P ${CMAKE_SOURCE_DIR}/cmake/revision.cmake)
+execute_process(COMMAND ${_comanip_revision})
+add_custom_target(comanip_revision COMMAND ${_comanip_revision} BYPRODUCTS ${COMANIP_REVISION_CPP} VERBATIM)
 
 add_subdirectory(src)
 add_subdirectory(analysis)

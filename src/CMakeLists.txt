@@ -4,7 +4,9 @@ foreach(COMANIP_NARM_N 2 3 4 5 6)
   configure_file(comanip/narm_runs.cpp.in ${CMAKE_BINARY_DIR}/generated/comanip/narm_runs_${COMANIP_NARM_N}.cpp @ONLY)
   list(APPEND comanip_sources ${CMAKE_BINARY_DIR}/generated/comanip/narm_runs_${COMANIP_NARM_N}.cpp)
 endforeach()
+list(APPEND comanip_sources ${COMANIP_REVISION_CPP})
 add_library(comanip ${comanip_sources})
+add_dependencies(comanip comanip_revision)
 add_library(comanip::comanip ALIAS comanip)
 target_include_directories(comanip PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                           $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>

@@ -6,6 +6,16 @@ namespace {
 
 using namespace comanip_cli_test;
 
+// The revision the program names is the source tree's HEAD at its build: stamped at
+// build time (cmake/revision.cmake), not when CMake last configured.
+TEST_F(Cli, VersionNamesTheBuiltRevision) {
+  const Outcome git = shell("git -C '" COMANIP_SOURCE_DIR "' rev-parse --short=12 HEAD 2>/dev/null");
+  if (git.status != 0 || git.out.size() < 12) GTEST_SKIP() << "the source tree is not a git checkout";
+  const Outcome r = run("--version");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("(" + git.out.substr(0, 12) + ")"), std::string::npos) << r.out << " vs HEAD " << git.out;
+}
+
 TEST_F(Cli, SimulateFig8WritesTheCsv) {
   const Outcome r = run("simulate --scenario fig8 --out X.csv");
   ASSERT_EQ(r.status, 0) << r.err;
