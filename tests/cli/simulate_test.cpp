@@ -13,7 +13,10 @@ TEST_F(Cli, VersionNamesTheBuiltRevision) {
   if (git.status != 0 || git.out.size() < 12) GTEST_SKIP() << "the source tree is not a git checkout";
   const Outcome r = run("--version");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("(" + git.out.substr(0, 12) + ")"), std::string::npos) << r.out << " vs HEAD " << git.out;
+  std::string want = "(";  // (not "(" + string: GCC 12's -Wstringop-overflow misfires on it)
+  want += git.out.substr(0, 12);
+  want += ')';
+  EXPECT_NE(r.out.find(want), std::string::npos) << r.out << " vs HEAD " << git.out;
 }
 
 TEST_F(Cli, SimulateFig8WritesTheCsv) {
