@@ -132,6 +132,7 @@ class Runner {
   using Rules1 = rk::Rules<LaneDouble>;
   static constexpr int NQ = peaks_of<Model>();
   static_assert(NQ >= 0 && NQ <= 4, "a lanes model keeps at most 4 peaks (LaneOutcome::peak)");
+  static constexpr int NQ1 = NQ > 0 ? NQ : 1;  ///< NQ as an array bound (C++ has no arrays of size 0)
   using Peaks = rk::StepPeaks<VOps, NQ>;
   using Band = rk::BandEntry<LaneDouble>;
   /// Lane l of n registers, read as one state.
@@ -605,7 +606,7 @@ class Runner {
     const bool scan_points = !skip || any(crossed);
     const bool mon_points = monitored() && any(acc & monitor_wants());
     S xs[n_scan];
-    V qs[n_scan][NQ > 0 ? NQ : 1];
+    V qs[n_scan][NQ1];
     if (scan_points || mon_points) {
       for (int k = 1; k <= n_scan; ++k) {
         const V tk = Rules::scan_point(L_.t_old, L_.t_new, k), tb = vmin(tk, L_.t_left);
@@ -720,7 +721,7 @@ class Runner {
   /// band there) and, where monitor_need() asked for them, its
   /// scan points (xs, qs: the states and the quantities there, which settle()
   /// evaluated for those lanes) and rk::StepPeaks' search.
-  void monitor(M mon, const S* xs, const V (*qs)[NQ > 0 ? NQ : 1]) {
+  void monitor(M mon, const S* xs, const V (*qs)[NQ1]) {
     if constexpr (NQ > 0) {
       V q[Peaks::n_points][NQ], b[Peaks::n_points];
       constexpr int e = Peaks::n_points - 1;
@@ -873,8 +874,8 @@ class Runner {
   long n_out_ = 0;
   bool final_at_start_ = false;
   M ended_{};              ///< lanes whose run ended in this step's settle()
-  M need_q_[NQ > 0 ? NQ : 1]{}, need_b_{};  ///< monitor_need()'s answer for this step (per quantity, band)
-  V q_ends_[2][NQ > 0 ? NQ : 1]{}, b_ends_[2]{};  ///< monitor_need()'s quantities and band at the step's ends
+  M need_q_[NQ1]{}, need_b_{};  ///< monitor_need()'s answer for this step (per quantity, band)
+  V q_ends_[2][NQ1]{}, b_ends_[2]{};  ///< monitor_need()'s quantities and band at the step's ends
   Lanes<N, G> L_{};
 };
 
