@@ -8,8 +8,10 @@
 #include <cstdlib>
 #include <cmath>
 #include <cstdio>
+#include <fmt/compile.h>
 #include <fmt/format.h>
 #include <fstream>
+#include <iterator>
 #include <optional>
 #include <sstream>
 #include <string_view>
@@ -103,13 +105,16 @@ std::string header(const Config& c, const RoaSpec& spec, const CertifiedSet& cer
   return s;
 }
 
-std::string format_row(const RoaRow& r) {
+/// One CSV data line appended to out. The format string is compiled (fmt/compile.h):
+/// the same characters as fmt::format's run-time parse of it, without that parse
+/// per row (every row of a sweep goes through here).
+void format_row(const RoaRow& r, std::string& out) {
   std::string reason = r.reason;
   for (char& ch : reason)
     if (ch == ',' || ch == '\n') ch = ';';
-  return fmt::format("{},{:.12g},{:.12g},{:.12g},{},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n", r.index, deg(r.eps1),
-                     deg(r.eps2), r.d_hat, to_string(r.fate), r.t_end, r.t_converge, r.peak_df, r.peak_speed,
-                     int(r.in_43), int(r.in_certified), reason);
+  fmt::format_to(std::back_inserter(out), FMT_COMPILE("{},{:.12g},{:.12g},{:.12g},{},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n"),
+                 r.index, deg(r.eps1), deg(r.eps2), r.d_hat, to_string(r.fate), r.t_end, r.t_converge, r.peak_df,
+                 r.peak_speed, int(r.in_43), int(r.in_certified), reason);
 }
 
 /// The summary's view of one CSV data line (the inverse of format_row for what it needs).
@@ -260,7 +265,7 @@ int run_roa_cmd(const RoaOptions& o) {
     for (long start = first, k = 0; start < total; start += chunk, ++k) {
       if (k % ranks.size != ranks.rank) continue;
       std::string text;
-      for (const RoaRow& r : run_chunk(start, chunk)) text += format_row(r);
+      for (const RoaRow& r : run_chunk(start, chunk)) format_row(r, text);
       ranks.send(text, static_cast<int>(k % 1000000));
     }
     return 0;
@@ -305,7 +310,7 @@ int run_roa_cmd(const RoaOptions& o) {
   for (long start = first, k = 0; start < total; start += chunk, ++k) {
     std::string text;
     if (k % ranks.size == 0) {
-      for (const RoaRow& r : run_chunk(start, chunk)) text += format_row(r);
+      for (const RoaRow& r : run_chunk(start, chunk)) format_row(r, text);
     } else {
       text = ranks.receive(static_cast<int>(k % ranks.size), static_cast<int>(k % 1000000));
     }
