@@ -43,8 +43,9 @@
 //   void peaks_at(V t, const S& x, V* q) const  the same at (t, x) (only what they need of eval())
 //   V band(const S& x) const                    the band's root function (<= 0 inside)
 //   M peak_bound(const G& g0, const S& x0, V t, V h, const Box& r, V* qhi) const
-//                       upper bounds qhi on the quantities over the box x0 +- r during
-//                       [t, t + h], and the lanes where the box lies inside the band
+//                       the lanes where the box x0 +- r lies inside the band during
+//                       [t, t + h] and, unless qhi is null, upper bounds qhi on the
+//                       quantities over that box
 // eval() is the model's closed forms instantiated on V (with NumberOps<V>
 // specialised in the model's kernel header); nothing in a model needs to know
 // the method.
@@ -699,10 +700,26 @@ class Runner {
       b_ends_[0] = m_.band(L_.x_old);
       b_ends_[1] = m_.band(L_.x);
       if (box) {
-        V qhi[NQ];
-        inside = m_.peak_bound(g0, L_.x_old, vmin(t, L_.t_left), h, *box, qhi);
+        // The quantities' bound spares quantity j's search in a register only if it
+        // holds in every accepted lane, and it cannot hold in a lane whose step
+        // starts or ends at or above that lane's peak so far (the box holds both
+        // ends, so the bound is at least that end's value, which is then the lane's
+        // largest). Where every quantity has such a lane, only the band's bound is
+        // taken: the search then runs in all accepted lanes, and a lane whose
+        // quantities the bound would have kept below its peak keeps its peak there
+        // too (every point searched lies in the box), so the results are the same.
+        bool could = false;
         for (int j = 0; j < NQ; ++j)
-          need_q_[j] = acc & !(qhi[j] <= vmax(L_.peak[j], vmax(q_ends_[0][j], q_ends_[1][j])));
+          could |= !any(acc & ((q_ends_[0][j] >= L_.peak[j]) | (q_ends_[1][j] >= L_.peak[j])));
+        const V tb = vmin(t, L_.t_left);
+        if (could) {
+          V qhi[NQ];
+          inside = m_.peak_bound(g0, L_.x_old, tb, h, *box, qhi);
+          for (int j = 0; j < NQ; ++j)
+            need_q_[j] = acc & !(qhi[j] <= vmax(L_.peak[j], vmax(q_ends_[0][j], q_ends_[1][j])));
+        } else {
+          inside = m_.peak_bound(g0, L_.x_old, tb, h, *box, nullptr);
+        }
       }
       const M starts_out = !(b_ends_[0] <= 0), leaves = !inside;
       need_b_ = acc & (b_ends_[1] <= 0) & (starts_out | leaves);

@@ -199,7 +199,8 @@ struct NArmLanes {
     return m->roa_band(xl, band_tol->tol_eps, band_tol->tol_d).v;
   }
   M peak_bound(const G&, const S&, V, V, const Box&, V* qhi) const {  // not called: no screen
-    for (int j = 0; j < NQ; ++j) qhi[j] = splat(__builtin_inf());
+    if (qhi)
+      for (int j = 0; j < NQ; ++j) qhi[j] = splat(__builtin_inf());
     return M{};
   }
   Ref reference(const S&, const G&) const { return {}; }

@@ -259,20 +259,23 @@ struct ReducedLanes {
     return ok;
   }
 
-  /// Over the box x0 +- R during [t, t + h]: upper bounds qhi on the peaks'
-  /// quantities (roa_peaks on the box's intervals, rounded outward, infinite
-  /// where not finite), and the lanes where every point of the box lies in the
-  /// convergence band (roa_band's interval <= 0).
+  /// Over the box x0 +- R during [t, t + h]: the lanes where every point of the
+  /// box lies in the convergence band (roa_band's interval <= 0) and, unless qhi
+  /// is null, upper bounds qhi on the peaks' quantities (roa_peaks on the box's
+  /// intervals, rounded outward, infinite where not finite).
   M peak_bound(const G& g0, const S& x, V t, V h, const Box& box, V* qhi) const {
+    M ok = is_finite(h) & is_finite(g0.a[phid_at]) & is_finite(g0.a[vo_at]);
+    for (int i = 0; i < NB; ++i) ok &= is_finite(x.v[i]) & is_finite(box.v[i]);
+    const V* r = box.v;
+    const IV bd = roa_band(widen<true>(x.v[0] - r[0], x.v[0] + r[0]), widen<true>(x.v[1] - r[1], x.v[1] + r[1]),
+                           widen<true>(x.v[2] - r[2], x.v[2] + r[2]), p.tol_eps, p.tol_d, p.d);
+    if (!qhi) return ok & (bd.hi <= 0);
     const BoxTerms<IV> b = box_terms<IV>(g0, x, t, h, box);
     const ForceTerms<IV> ft = force_terms(b.tr, b.e, fc, Variants::Force::derived, b.D, b.over_D);
     const RoaPeaks<IV> q = roa_peaks(ft, b.e, fc);
-    M ok = is_finite(h) & is_finite(g0.a[phid_at]) & is_finite(g0.a[vo_at]);
-    for (int i = 0; i < NB; ++i) ok &= is_finite(x.v[i]) & is_finite(box.v[i]);
     const V inf = splat(__builtin_inf());
     qhi[0] = sel(ok & is_finite(q.df.hi), q.df.hi, inf);
     qhi[1] = sel(ok & is_finite(q.speed_sq.hi), q.speed_sq.hi, inf);
-    const IV bd = roa_band(b.e1, b.e2, b.dh, p.tol_eps, p.tol_d, p.d);
     return ok & (bd.hi <= 0);
   }
 
