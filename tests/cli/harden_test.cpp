@@ -20,13 +20,16 @@ namespace {
 using namespace comanip_cli_test;
 
 /// A `comanip` child process started with fork/exec (not through a shell: a
-/// shell's background job would have SIGINT ignored), in `cwd`.
+/// shell's background job would have SIGINT ignored), in `cwd`. Its stderr goes
+/// to a file beside `cwd` (not in it: the tests list what a run leaves there),
+/// one per child, removed with the child; a child still running then (a test
+/// that failed before waiting) is killed first.
 struct Child {
   pid_t pid = -1;
   fs::path err;
 
   Child(const fs::path& cwd, const std::vector<std::string>& args, const std::map<std::string, std::string>& env = {})
-      : err(cwd.string() + ".child-stderr") {
+      : err(cwd.string() + ".child-stderr." + std::to_string(++count())) {
     pid = ::fork();
     if (pid == 0) {
       if (::chdir(cwd.c_str()) != 0) ::_exit(127);
@@ -47,6 +50,16 @@ struct Child {
       ::_exit(127);
     }
   }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  ~Child() {
+    if (pid > 0 && alive()) {
+      ::kill(pid, SIGKILL);
+      wait();
+    }
+    std::error_code ec;
+    fs::remove(err, ec);
+  }
   /// Waits; returns the wait status.
   int wait() {
     if (reaped) return status;
@@ -64,6 +77,10 @@ struct Child {
   }
 
  private:
+  static int& count() {
+    static int n = 0;
+    return n;
+  }
   bool reaped = false;
   int status = 0;
 };
