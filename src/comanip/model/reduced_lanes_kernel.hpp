@@ -210,22 +210,31 @@ struct ReducedLanes {
   /// adaptive law's switch at t (its times t_on, t_off are breakpoints, so a
   /// step never straddles them).
   template <class T>
-  struct BoxTerms {
-    T e1, e2, dh, phid;
+  struct BoxState {
+    T e1, e2, dh;
+  };
+  template <class T>
+  struct BoxTerms : BoxState<T> {
+    T phid;
     Trig<T> tr;
     Errors<T, T> e;
     T D;
     typename NumberOps<T>::Quotient over_D;
     M on;
   };
+  /// The state's box x0 +- R as intervals T (IV: widened outward for rounding).
   template <class T>
-  [[gnu::always_inline]] inline BoxTerms<T> box_terms(const G& g0, const S& x, V t, V h, const Box& box) const {
+  [[gnu::always_inline]] inline BoxState<T> box_state(const S& x, const Box& box) const {
     constexpr bool R = std::is_same_v<T, IV>;
     const V* r = box.v;
+    return {widen<R>(x.v[0] - r[0], x.v[0] + r[0]), widen<R>(x.v[1] - r[1], x.v[1] + r[1]),
+            widen<R>(x.v[2] - r[2], x.v[2] + r[2])};
+  }
+  template <class T>
+  [[gnu::always_inline]] inline BoxTerms<T> box_terms(const G& g0, const S& x, V t, V h, const Box& box) const {
+    const V* r = box.v;
     BoxTerms<T> b;
-    b.e1 = widen<R>(x.v[0] - r[0], x.v[0] + r[0]);
-    b.e2 = widen<R>(x.v[1] - r[1], x.v[1] + r[1]);
-    b.dh = widen<R>(x.v[2] - r[2], x.v[2] + r[2]);
+    static_cast<BoxState<T>&>(b) = box_state<T>(x, box);
     b.tr = {cos_near<T>(g0.v[0], r[0]), sin_near<T>(g0.a[sin1], r[0]), cos_near<T>(g0.v[1], r[1]),
             sin_near<T>(g0.a[sin2], r[1])};
     b.phid = within<T>(g0.a[phid_at], g0.a[phid_rate], h, p.phi_dot);
@@ -266,9 +275,8 @@ struct ReducedLanes {
   M peak_bound(const G& g0, const S& x, V t, V h, const Box& box, V* qhi) const {
     M ok = is_finite(h) & is_finite(g0.a[phid_at]) & is_finite(g0.a[vo_at]);
     for (int i = 0; i < NB; ++i) ok &= is_finite(x.v[i]) & is_finite(box.v[i]);
-    const V* r = box.v;
-    const IV bd = roa_band(widen<true>(x.v[0] - r[0], x.v[0] + r[0]), widen<true>(x.v[1] - r[1], x.v[1] + r[1]),
-                           widen<true>(x.v[2] - r[2], x.v[2] + r[2]), p.tol_eps, p.tol_d, p.d);
+    const BoxState<IV> s = box_state<IV>(x, box);
+    const IV bd = roa_band(s.e1, s.e2, s.dh, p.tol_eps, p.tol_d, p.d);
     if (!qhi) return ok & (bd.hi <= 0);
     const BoxTerms<IV> b = box_terms<IV>(g0, x, t, h, box);
     const ForceTerms<IV> ft = force_terms(b.tr, b.e, fc, Variants::Force::derived, b.D, b.over_D);
