@@ -149,21 +149,32 @@ def peer_runs(model, rtol):
             "scipy odeint": lsoda_odeint}
 
 
+def sweep_seconds(comanip, extra, out):
+    """Wall seconds of one whole `comanip roa` process (SWEEP + extra, one thread), rows into out."""
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    t0 = time.perf_counter()
+    subprocess.run([comanip, *SWEEP, *extra, "--out", out], check=True, env=env,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def sweep_starts(out):
+    """The sweep's CSV at out: its metadata and its starts (eps1, eps2 in rad, d_hat)."""
+    meta, rows = read_csv(out)
+    return meta, [(math.radians(float(r["eps1_deg"])), math.radians(float(r["eps2_deg"])), float(r["d_hat"]))
+                  for r in rows]
+
+
 def sweep_runs(comanip, out_dir):
     """The whole `comanip roa` process, one thread, default grid and dt_out = 60 s:
     seconds per trajectory (the fastest of 3 runs each, alternating), and the starts."""
-    env = dict(os.environ, OMP_NUM_THREADS="1")
     best = {"default": math.inf, "dt_out=60": math.inf}
     out = os.path.join(out_dir, "sweep-rows.csv")
     for _ in range(3):
         for name, extra in (("default", []), ("dt_out=60", ["--set", "integrator.dt_out=60"])):
             print(f"peers: comanip {' '.join(SWEEP)} {' '.join(extra)}", file=sys.stderr)
-            t0 = time.perf_counter()
-            subprocess.run([comanip, *SWEEP, *extra, "--out", out], check=True, env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            best[name] = min(best[name], time.perf_counter() - t0)
-    meta, rows = read_csv(out)
-    starts = [(math.radians(float(r["eps1_deg"])), math.radians(float(r["eps2_deg"])), float(r["d_hat"])) for r in rows]
+            best[name] = min(best[name], sweep_seconds(comanip, extra, out))
+    meta, starts = sweep_starts(out)
     n = len(starts)
     return {k: v / n for k, v in best.items()}, meta, starts
 

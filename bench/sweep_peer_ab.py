@@ -4,31 +4,19 @@
     /usr/bin/python3 bench/sweep_peer_ab.py COMANIP [OLD_ENGINE] [ROUNDS]
 
 On this VM RK45's time on the same 40 starts moves 2x from one minute to the
-next, so one run of bench/peers.py can land anywhere between 540x and 880x.
+next, so one run of bench/peers.py can land anywhere between about 450x and 880x.
 Each round here runs the whole `comanip roa` command of peers.py (wall time,
 one thread, default grid), then RK45 on its first 40 starts (peers.sweep_peer),
 and, with OLD_ENGINE, that binary with --set integrator.dt_out=60; it prints
 each round's figures and the median and range of the per-round ratios.
 """
-import math
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peers  # noqa: E402
-
-
-def sweep_seconds(binary, extra, out):
-    """Wall seconds per trajectory of one whole `comanip roa` process."""
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    t0 = time.perf_counter()
-    subprocess.run([binary, *peers.SWEEP, *extra, "--out", out], check=True, env=env,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - t0
 
 
 def main():
@@ -39,19 +27,17 @@ def main():
     rounds = int(sys.argv[3]) if len(sys.argv) > 3 else 11
     with tempfile.TemporaryDirectory() as work:
         out = os.path.join(work, "rows.csv")
-        sweep_seconds(comanip, [], out)
-        meta, rows = peers.read_csv(out)
-        starts = [(math.radians(float(r["eps1_deg"])), math.radians(float(r["eps2_deg"])), float(r["d_hat"]))
-                  for r in rows]
+        peers.sweep_seconds(comanip, [], out)
+        meta, starts = peers.sweep_starts(out)
         n = len(starts)
         r_new, r_old, r_rel = [], [], []
         for r in range(rounds):
-            new = sweep_seconds(comanip, [], out) / n
+            new = peers.sweep_seconds(comanip, [], out) / n
             rk = peers.sweep_peer(meta, starts)
             line = f"round {r + 1}: comanip {new * 1e6:.2f} us, RK45 {rk * 1e3:.2f} ms, RK45 / comanip {rk / new:.0f}"
             r_new.append(rk / new)
             if old:
-                o = sweep_seconds(old, ["--set", "integrator.dt_out=60"], out) / n
+                o = peers.sweep_seconds(old, ["--set", "integrator.dt_out=60"], out) / n
                 r_old.append(rk / o)
                 r_rel.append(new / o)
                 line += f"; old engine (dt_out = 60) {o * 1e6:.2f} us, RK45 / it {rk / o:.0f}, comanip / it {new / o:.3f}"
